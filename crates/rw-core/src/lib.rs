@@ -12,3 +12,5 @@ pub mod error;
 pub mod types;
 
 pub use error::{Diagnostic, Error, ErrorKind, Result};
+pub mod plugin;
+pub mod stream;
