@@ -2,5 +2,7 @@
 //! per-kind registry of stream codecs.
 
 mod extension;
+pub mod registry;
 
 pub use extension::{ExtData, ExtEntry, Extension, PluginData};
+pub use registry::{HasExtension, KindRegistry, RightToRender, StreamCodec};

@@ -1,0 +1,148 @@
+//! RpAtomic (User Guide Volume I, §13.2–13.6): the atomic chunk (0x14, L-14) — frame and
+//! geometry references, flags, plugin data and the right-to-render pipeline
+//! (`RpAtomicStreamRead/Write`, `RpAtomicGetFlags`, `RpAtomicGetPipeline`).
+
+use crate::engine::Engine;
+use crate::error::Result;
+use crate::geometry::Geometry;
+use crate::plugin::registry::RightToRender;
+use crate::plugin::{Extension, HasExtension};
+use crate::stream::ids::{ATOMIC, EXTENSION, GEOMETRY, RIGHT_TO_RENDER, STRUCT};
+use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
+
+/// `rpATOMICCOLLISIONTEST`.
+pub const COLLISION_TEST: u32 = 0x01;
+/// `rpATOMICRENDER`.
+pub const RENDER: u32 = 0x04;
+
+/// `RpAtomic` as streamed.
+#[derive(Debug, Clone)]
+pub struct Atomic {
+    /// Stamps, unexpected children, struct tail.
+    pub meta: Meta,
+    /// `RpAtomicGetFrame`: index in the clump's frame list.
+    pub frame: i32,
+    /// `RpAtomicGetGeometry`: index in the clump's geometry list (pre-3.4 streams: the raw
+    /// second word; the geometry is inline).
+    pub geometry: i32,
+    /// `RpAtomicGetFlags`.
+    pub flags: u32,
+    /// The unused fourth word, raw (absent in 12-byte pre-3.4 structs).
+    pub unused: Option<i32>,
+    /// The geometry carried inside the atomic by pre-3.4 streams (R-VG-2, R-AC-5).
+    pub inline_geometry: Option<Geometry>,
+    /// Plugin data (right-to-render, MatFX, …).
+    pub extension: Extension,
+}
+
+impl HasExtension for Atomic {
+    fn extension(&self) -> &Extension {
+        &self.extension
+    }
+    fn extension_mut(&mut self) -> &mut Extension {
+        &mut self.extension
+    }
+}
+
+impl Atomic {
+    /// `RpAtomicCreate` + `RpAtomicSetFrame` + `RpAtomicSetGeometry`: flags COLLISIONTEST |
+    /// RENDER.
+    pub fn new(frame: i32, geometry: i32, library_id: LibraryId) -> Atomic {
+        Atomic {
+            meta: Meta::new(library_id),
+            frame,
+            geometry,
+            flags: COLLISION_TEST | RENDER,
+            unused: Some(0),
+            inline_geometry: None,
+            extension: Extension::new(library_id),
+        }
+    }
+
+    /// `RpAtomicGetPipeline`: the (plugin ID, data) of the right-to-render chunk, if any.
+    pub fn pipeline(&self) -> Option<RightToRender> {
+        self.extension.get::<RightToRender>().copied()
+    }
+
+    /// `RpAtomicSetPipeline`: sets or (with plugin ID 0) clears the right-to-render chunk.
+    pub fn set_pipeline(&mut self, plugin_id: u32, extra_data: u32) {
+        if plugin_id == 0 {
+            self.extension.remove(RIGHT_TO_RENDER);
+        } else {
+            self.extension.set(
+                RIGHT_TO_RENDER,
+                Box::new(RightToRender {
+                    plugin_id,
+                    extra_data,
+                }),
+            );
+        }
+    }
+
+    /// `RpAtomicStreamRead` (the frame and geometry indices are checked by the clump).
+    pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<Atomic> {
+        let mut cr = ContainerReader::new(c);
+        let s = cr.find_struct()?;
+        let mut a = ctx.scope("struct", |ctx| {
+            let mut r = s.reader();
+            let frame = r.i32()?;
+            let geometry = r.i32()?;
+            let flags = r.u32()?;
+            // Two legal sizes (P-17): 12 bytes before 3.4 (geometry inline), 16 after.
+            let unused = if r.remaining() >= 4 {
+                Some(r.i32()?)
+            } else {
+                None
+            };
+            let struct_tail = ctx.struct_tail(&mut r);
+            Ok(Atomic {
+                meta: Meta {
+                    library_id: c.library_id,
+                    struct_id: s.library_id,
+                    layout: Default::default(),
+                    struct_tail,
+                },
+                frame,
+                geometry,
+                flags,
+                unused,
+                inline_geometry: None,
+                extension: Extension::default(),
+            })
+        })?;
+        if a.unused.is_none() {
+            let g = cr.find(GEOMETRY, "geometry")?;
+            a.inline_geometry = Some(ctx.scope("geometry", |ctx| Geometry::read(&g, ctx))?);
+        }
+        let ext = cr.find(EXTENSION, "extension")?;
+        let engine = ctx.engine;
+        ctx.scope("extension", |ctx| {
+            engine.atomic.read_extension(&ext, &mut a, ctx)
+        })?;
+        a.meta.layout = cr.finish(ctx)?;
+        Ok(a)
+    }
+
+    /// `RpAtomicStreamWrite`.
+    pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        let mut c = w.container(ATOMIC, self.meta.library_id, &self.meta.layout);
+        c.child(w);
+        let m = w.begin(STRUCT, self.meta.struct_id);
+        w.i32(self.frame);
+        w.i32(self.geometry);
+        w.u32(self.flags);
+        if let Some(u) = self.unused {
+            w.i32(u);
+        }
+        w.bytes(&self.meta.struct_tail);
+        w.end(m);
+        if let Some(g) = &self.inline_geometry {
+            c.child(w);
+            g.write(engine, w)?;
+        }
+        c.child(w);
+        engine.atomic.write_extension(self, w)?;
+        c.finish(w);
+        Ok(())
+    }
+}

@@ -1,0 +1,326 @@
+//! RpClump (User Guide Volume I, §13.2–13.3): the clump chunk (0x10, L-5) with its frame
+//! list, geometry list, atomics, lights and cameras (`RpClumpStreamRead/Write/GetSize`).
+
+use crate::atomic::Atomic;
+use crate::camera::Camera;
+use crate::engine::Engine;
+use crate::error::{Error, Result, ResultExt};
+use crate::frame_list::FrameList;
+use crate::geometry::Geometry;
+use crate::light::Light;
+use crate::plugin::{Extension, HasExtension};
+use crate::stream::ids::{
+    ATOMIC, CAMERA, CLUMP, EXTENSION, FRAMELIST, GEOMETRY, GEOMETRY_LIST, LIGHT, STRUCT,
+};
+use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
+
+/// The geometry list chunk (0x1A, L-7).
+#[derive(Debug, Clone)]
+pub struct GeometryList {
+    /// Stamps, unexpected children, struct tail.
+    pub meta: Meta,
+    /// Geometries in stream order; atomics refer to them by index.
+    pub geometries: Vec<Geometry>,
+}
+
+/// A light or camera of a clump with the Struct chunk (frame index) that precedes it (R-AC-3).
+#[derive(Debug, Clone)]
+pub struct Attached<T> {
+    /// Stamp of the preceding Struct chunk.
+    pub struct_id: LibraryId,
+    /// Index of the frame the object hangs from.
+    pub frame: i32,
+    /// Bytes after the frame index in the preceding Struct (P-17).
+    pub struct_tail: Vec<u8>,
+    /// The light or camera.
+    pub object: T,
+}
+
+/// `RpClump`.
+#[derive(Debug, Clone)]
+pub struct Clump {
+    /// Stamps, unexpected children, struct tail.
+    pub meta: Meta,
+    /// Whether the Struct holds light and camera counts (12 bytes; 4 before 3.3, R-VG-5).
+    pub has_light_camera_counts: bool,
+    /// The frames; frame 0 is the clump's frame (`RpClumpGetFrame`).
+    pub frame_list: FrameList,
+    /// The geometry list (absent in streams before 3.4, where atomics carry their geometry).
+    pub geometry_list: Option<GeometryList>,
+    /// `RpClumpForAllAtomics`, in file order.
+    pub atomics: Vec<Atomic>,
+    /// `RpClumpForAllLights`, in file order.
+    pub lights: Vec<Attached<Light>>,
+    /// `RpClumpForAllCameras`, in file order.
+    pub cameras: Vec<Attached<Camera>>,
+    /// Plugin data.
+    pub extension: Extension,
+}
+
+impl HasExtension for Clump {
+    fn extension(&self) -> &Extension {
+        &self.extension
+    }
+    fn extension_mut(&mut self) -> &mut Extension {
+        &mut self.extension
+    }
+}
+
+impl Clump {
+    /// `RpClumpCreate`: an empty 3.7 clump.
+    pub fn new(library_id: LibraryId) -> Clump {
+        Clump {
+            meta: Meta::new(library_id),
+            has_light_camera_counts: true,
+            frame_list: FrameList::new(library_id),
+            geometry_list: Some(GeometryList {
+                meta: Meta::new(library_id),
+                geometries: Vec::new(),
+            }),
+            atomics: Vec::new(),
+            lights: Vec::new(),
+            cameras: Vec::new(),
+            extension: Extension::new(library_id),
+        }
+    }
+
+    /// The geometries of the geometry list (empty before 3.4).
+    pub fn geometries(&self) -> &[Geometry] {
+        self.geometry_list
+            .as_ref()
+            .map_or(&[][..], |g| &g.geometries[..])
+    }
+
+    /// The geometries, mutable.
+    pub fn geometries_mut(&mut self) -> &mut [Geometry] {
+        self.geometry_list
+            .as_mut()
+            .map_or(&mut [][..], |g| &mut g.geometries[..])
+    }
+
+    /// `RpAtomicGetGeometry` for atomic `i`: from the geometry list, or inline (pre-3.4).
+    pub fn atomic_geometry(&self, i: usize) -> Option<&Geometry> {
+        let a = self.atomics.get(i)?;
+        if let Some(g) = &a.inline_geometry {
+            return Some(g);
+        }
+        self.geometries().get(usize::try_from(a.geometry).ok()?)
+    }
+
+    /// `RpClumpStreamRead`.
+    pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<Clump> {
+        let mut cr = ContainerReader::new(c);
+        let s = cr.find_struct()?;
+        let (num_atomics, num_lights, num_cameras, has_counts, struct_tail) =
+            ctx.scope("struct", |ctx| {
+                let mut r = s.reader();
+                let na = r.i32()?;
+                // Two legal sizes (R-VG-5): 4 bytes, or 12 with light and camera counts.
+                let (nl, nc, has) = if r.remaining() >= 8 {
+                    (r.i32()?, r.i32()?, true)
+                } else {
+                    (0, 0, false)
+                };
+                let body = Reader::new(c.payload, c.payload_offset);
+                let na = body.check_count("atomics", na.into(), 24)?;
+                let nl = body.check_count("lights", nl.into(), 48)?;
+                let nc = body.check_count("cameras", nc.into(), 48)?;
+                Ok((na, nl, nc, has, ctx.struct_tail(&mut r)))
+            })?;
+        let fl = cr.find(FRAMELIST, "frame list")?;
+        let frame_list = ctx.scope("frame list", |ctx| FrameList::read(&fl, ctx))?;
+        let geometry_list = if s.version() >= 0x30400 {
+            let gl = cr.find(GEOMETRY_LIST, "geometry list")?;
+            Some(ctx.scope("geometry list", |ctx| read_geometry_list(&gl, ctx))?)
+        } else {
+            None
+        };
+        let num_frames = frame_list.frames.len();
+        let num_geometries = geometry_list.as_ref().map_or(0, |g| g.geometries.len());
+        let mut atomics = Vec::with_capacity(num_atomics);
+        for i in 0..num_atomics {
+            let ac = cr.find(ATOMIC, "atomic").within_with(|| format!("[{i}]"))?;
+            let a = ctx.scope(format!("atomic[{i}]"), |ctx| {
+                let a = Atomic::read(&ac, ctx)?;
+                check_index(a.frame, num_frames, "frame", ac.payload_offset + 12)?;
+                if a.inline_geometry.is_none() {
+                    check_index(
+                        a.geometry,
+                        num_geometries,
+                        "geometry",
+                        ac.payload_offset + 16,
+                    )?;
+                }
+                Ok(a)
+            })?;
+            atomics.push(a);
+        }
+        let mut lights = Vec::with_capacity(num_lights);
+        for i in 0..num_lights {
+            let l = ctx.scope(format!("light[{i}]"), |ctx| {
+                read_attached(&mut cr, LIGHT, "light", num_frames, ctx, Light::read)
+            })?;
+            lights.push(l);
+        }
+        let mut cameras = Vec::with_capacity(num_cameras);
+        for i in 0..num_cameras {
+            let cam = ctx.scope(format!("camera[{i}]"), |ctx| {
+                read_attached(&mut cr, CAMERA, "camera", num_frames, ctx, Camera::read)
+            })?;
+            cameras.push(cam);
+        }
+        let ext = cr.find(EXTENSION, "extension")?;
+        let mut clump = Clump {
+            meta: Meta {
+                library_id: c.library_id,
+                struct_id: s.library_id,
+                layout: Default::default(),
+                struct_tail,
+            },
+            has_light_camera_counts: has_counts,
+            frame_list,
+            geometry_list,
+            atomics,
+            lights,
+            cameras,
+            extension: Extension::default(),
+        };
+        let engine = ctx.engine;
+        ctx.scope("extension", |ctx| {
+            engine.clump.read_extension(&ext, &mut clump, ctx)
+        })?;
+        clump.meta.layout = cr.finish(ctx)?;
+        Ok(clump)
+    }
+
+    /// `RpClumpStreamWrite`.
+    pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        if !self.has_light_camera_counts && (!self.lights.is_empty() || !self.cameras.is_empty()) {
+            return Err(Error::usage(
+                "a clump with a 4-byte struct (before 3.3) cannot hold lights or cameras",
+            ));
+        }
+        let num_frames = self.frame_list.frames.len();
+        for (i, a) in self.atomics.iter().enumerate() {
+            check_index(a.frame, num_frames, "frame", 0).within_with(|| format!("atomic[{i}]"))?;
+            if a.inline_geometry.is_none() {
+                check_index(a.geometry, self.geometries().len(), "geometry", 0)
+                    .within_with(|| format!("atomic[{i}]"))?;
+            }
+        }
+        let mut c = w.container(CLUMP, self.meta.library_id, &self.meta.layout);
+        c.child(w);
+        let m = w.begin(STRUCT, self.meta.struct_id);
+        w.i32(self.atomics.len() as i32);
+        if self.has_light_camera_counts {
+            w.i32(self.lights.len() as i32);
+            w.i32(self.cameras.len() as i32);
+        }
+        w.bytes(&self.meta.struct_tail);
+        w.end(m);
+        c.child(w);
+        self.frame_list.write(engine, w)?;
+        if let Some(gl) = &self.geometry_list {
+            c.child(w);
+            let mut gc = w.container(GEOMETRY_LIST, gl.meta.library_id, &gl.meta.layout);
+            gc.child(w);
+            let m = w.begin(STRUCT, gl.meta.struct_id);
+            w.i32(gl.geometries.len() as i32);
+            w.bytes(&gl.meta.struct_tail);
+            w.end(m);
+            for g in &gl.geometries {
+                gc.child(w);
+                g.write(engine, w)?;
+            }
+            gc.finish(w);
+        }
+        for a in &self.atomics {
+            c.child(w);
+            a.write(engine, w)?;
+        }
+        for l in &self.lights {
+            write_attached(&mut c, w, l);
+            c.child(w);
+            l.object.write(engine, w)?;
+        }
+        for cam in &self.cameras {
+            write_attached(&mut c, w, cam);
+            c.child(w);
+            cam.object.write(engine, w)?;
+        }
+        c.child(w);
+        engine.clump.write_extension(self, w)?;
+        c.finish(w);
+        Ok(())
+    }
+}
+
+fn check_index(index: i32, count: usize, what: &str, offset: u64) -> Result<()> {
+    if index < 0 || index as usize >= count {
+        return Err(Error::invalid(
+            offset,
+            format!("{what} index {index} outside the {count} {what}s"),
+        ));
+    }
+    Ok(())
+}
+
+fn read_geometry_list(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<GeometryList> {
+    let mut cr = ContainerReader::new(c);
+    let s = cr.find_struct()?;
+    let (n, struct_tail) = ctx.scope("struct", |ctx| {
+        let mut r = s.reader();
+        let n = r.i32()?;
+        let body = Reader::new(c.payload, c.payload_offset);
+        let n = body.check_count("geometries", n.into(), 12)?;
+        Ok((n, ctx.struct_tail(&mut r)))
+    })?;
+    let mut geometries = Vec::with_capacity(n);
+    for i in 0..n {
+        let g = cr
+            .find(GEOMETRY, "geometry")
+            .within_with(|| format!("[{i}]"))?;
+        geometries.push(ctx.scope(format!("geometry[{i}]"), |ctx| Geometry::read(&g, ctx))?);
+    }
+    let layout = cr.finish(ctx)?;
+    Ok(GeometryList {
+        meta: Meta {
+            library_id: c.library_id,
+            struct_id: s.library_id,
+            layout,
+            struct_tail,
+        },
+        geometries,
+    })
+}
+
+fn read_attached<T>(
+    cr: &mut ContainerReader<'_>,
+    type_id: u32,
+    what: &'static str,
+    num_frames: usize,
+    ctx: &mut ReadCtx<'_>,
+    read: impl FnOnce(&ChunkRef<'_>, &mut ReadCtx<'_>) -> Result<T>,
+) -> Result<Attached<T>> {
+    let s = cr.find_struct()?;
+    let mut r = s.reader();
+    let frame = r.i32().within("struct")?;
+    check_index(frame, num_frames, "frame", s.payload_offset).within("struct")?;
+    let struct_tail = ctx.struct_tail(&mut r);
+    let c = cr.find(type_id, what)?;
+    let object = read(&c, ctx)?;
+    Ok(Attached {
+        struct_id: s.library_id,
+        frame,
+        struct_tail,
+        object,
+    })
+}
+
+fn write_attached<T>(c: &mut crate::stream::ContainerWriter<'_>, w: &mut Writer, a: &Attached<T>) {
+    c.child(w);
+    let m = w.begin(STRUCT, a.struct_id);
+    w.i32(a.frame);
+    w.bytes(&a.struct_tail);
+    w.end(m);
+}

@@ -1,0 +1,138 @@
+//! The frame list chunk (0x0E, L-6): the frames of a clump as matrices, parent indices, the
+//! raw matrix flags and one Extension per frame (`_rwFrameListStreamRead/Write`).
+
+use crate::engine::Engine;
+use crate::error::{Error, Result};
+use crate::plugin::{Extension, HasExtension};
+use crate::stream::ids::{EXTENSION, FRAMELIST, STRUCT};
+use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
+use crate::types::RwMatrix;
+
+/// Bytes of one frame record in the frame list Struct.
+pub const FRAME_RECORD_SIZE: usize = 56;
+
+/// One frame as streamed: its modelling matrix (with the raw flags word), its parent's index
+/// (−1 for a root) and its plugin data (HAnim, user data, Rockstar node names…).
+#[derive(Debug, Clone)]
+pub struct FrameRecord {
+    /// Modelling matrix; `flags` is the stored word, written back unchanged.
+    pub matrix: RwMatrix,
+    /// Index of the parent frame in the list, or −1.
+    pub parent: i32,
+    /// Plugin data of the frame.
+    pub extension: Extension,
+}
+
+impl HasExtension for FrameRecord {
+    fn extension(&self) -> &Extension {
+        &self.extension
+    }
+    fn extension_mut(&mut self) -> &mut Extension {
+        &mut self.extension
+    }
+}
+
+/// A frame list: the records in stream order (R-FR-9: file order is kept).
+#[derive(Debug, Clone)]
+pub struct FrameList {
+    /// Stamps, unexpected children, struct tail.
+    pub meta: Meta,
+    /// Frames in stream order.
+    pub frames: Vec<FrameRecord>,
+}
+
+impl FrameList {
+    /// An empty frame list.
+    pub fn new(library_id: LibraryId) -> Self {
+        FrameList {
+            meta: Meta::new(library_id),
+            frames: Vec::new(),
+        }
+    }
+
+    /// `_rwFrameListStreamRead`: parents must be −1 or an earlier frame (R-FR-2).
+    pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<FrameList> {
+        let mut cr = ContainerReader::new(c);
+        let s = cr.find_struct()?;
+        let (mut frames, struct_tail) = ctx.scope("struct", |ctx| {
+            let mut r = s.reader();
+            let n = r.i32()?;
+            let n = r.check_count("frames", n.into(), FRAME_RECORD_SIZE)?;
+            let mut frames = Vec::with_capacity(n);
+            for i in 0..n {
+                let at = r.offset();
+                let right = r.v3d()?;
+                let up = r.v3d()?;
+                let at_ = r.v3d()?;
+                let pos = r.v3d()?;
+                let parent = r.i32()?;
+                let flags = r.u32()?;
+                if parent < -1 || parent >= i as i32 {
+                    return Err(Error::invalid(
+                        at + 48,
+                        format!("frame {i} has parent {parent}, not −1 or an earlier frame"),
+                    ));
+                }
+                frames.push(FrameRecord {
+                    matrix: RwMatrix {
+                        right,
+                        up,
+                        at: at_,
+                        pos,
+                        flags,
+                    },
+                    parent,
+                    extension: Extension::default(),
+                });
+            }
+            Ok((frames, ctx.struct_tail(&mut r)))
+        })?;
+        let engine = ctx.engine;
+        for (i, f) in frames.iter_mut().enumerate() {
+            let ext = cr.find(EXTENSION, "extension")?;
+            ctx.scope(format!("frame[{i}]"), |ctx| {
+                engine.frame.read_extension(&ext, f, ctx)
+            })?;
+        }
+        let layout = cr.finish(ctx)?;
+        Ok(FrameList {
+            meta: Meta {
+                library_id: c.library_id,
+                struct_id: s.library_id,
+                layout,
+                struct_tail,
+            },
+            frames,
+        })
+    }
+
+    /// `_rwFrameListStreamWrite`.
+    pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        let mut c = w.container(FRAMELIST, self.meta.library_id, &self.meta.layout);
+        c.child(w);
+        let m = w.begin(STRUCT, self.meta.struct_id);
+        w.i32(self.frames.len() as i32);
+        for (i, f) in self.frames.iter().enumerate() {
+            if f.parent < -1 || f.parent >= i as i32 {
+                return Err(Error::usage(format!(
+                    "frame {i} has parent {}, not −1 or an earlier frame",
+                    f.parent
+                )));
+            }
+            w.v3d(f.matrix.right);
+            w.v3d(f.matrix.up);
+            w.v3d(f.matrix.at);
+            w.v3d(f.matrix.pos);
+            w.i32(f.parent);
+            w.u32(f.matrix.flags);
+        }
+        w.bytes(&self.meta.struct_tail);
+        w.end(m);
+        for f in &self.frames {
+            c.child(w);
+            engine.frame.write_extension(f, w)?;
+        }
+        c.finish(w);
+        Ok(())
+    }
+}

@@ -1,0 +1,164 @@
+//! RwTexDictionary (User Guide Volume I, §6.5.4): the texture dictionary chunk (0x16, L-18)
+//! holding platform native textures (0x15) (`RwTexDictionaryStreamRead/Write/GetSize`).
+
+use crate::engine::Engine;
+use crate::error::{Result, ResultExt};
+use crate::plugin::{Extension, HasExtension};
+use crate::stream::ids::{EXTENSION, STRUCT, TEXTURE_NATIVE, TEX_DICTIONARY};
+use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
+
+/// A native texture chunk (0x15): the platform payload of its Struct and its plugin data.
+#[derive(Debug, Clone)]
+pub struct NativeTextureChunk {
+    /// Stamps, unexpected children.
+    pub meta: Meta,
+    /// The Struct payload, platform specific (L-19, L-20).
+    pub payload: Vec<u8>,
+    /// Plugin data.
+    pub extension: Extension,
+}
+
+impl HasExtension for NativeTextureChunk {
+    fn extension(&self) -> &Extension {
+        &self.extension
+    }
+    fn extension_mut(&mut self) -> &mut Extension {
+        &mut self.extension
+    }
+}
+
+impl NativeTextureChunk {
+    /// The platform ID: the first word of the payload (8 D3D8, 9 D3D9, …).
+    pub fn platform(&self) -> Option<u32> {
+        let b = self.payload.get(..4)?;
+        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+
+    /// `RwTextureStreamRead` for a native texture.
+    pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<NativeTextureChunk> {
+        let mut cr = ContainerReader::new(c);
+        let s = cr.find_struct()?;
+        let mut t = NativeTextureChunk {
+            meta: Meta {
+                library_id: c.library_id,
+                struct_id: s.library_id,
+                layout: Default::default(),
+                struct_tail: Vec::new(),
+            },
+            payload: s.payload.to_vec(),
+            extension: Extension::default(),
+        };
+        let ext = cr.find(EXTENSION, "extension")?;
+        let engine = ctx.engine;
+        ctx.scope("extension", |ctx| {
+            engine.texture_native.read_extension(&ext, &mut t, ctx)
+        })?;
+        t.meta.layout = cr.finish(ctx)?;
+        Ok(t)
+    }
+
+    /// `RwTextureStreamWrite` for a native texture.
+    pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        let mut c = w.container(TEXTURE_NATIVE, self.meta.library_id, &self.meta.layout);
+        c.child(w);
+        w.leaf(STRUCT, self.meta.struct_id, &self.payload);
+        c.child(w);
+        engine.texture_native.write_extension(self, w)?;
+        c.finish(w);
+        Ok(())
+    }
+}
+
+/// `RwTexDictionary`.
+#[derive(Debug, Clone)]
+pub struct TexDictionary {
+    /// Stamps, unexpected children, struct tail.
+    pub meta: Meta,
+    /// The device ID word (1 D3D8, 2 D3D9, …), raw.
+    pub device_id: u16,
+    /// `RwTexDictionaryForAllTextures`, in stored order (R-TD-10).
+    pub textures: Vec<NativeTextureChunk>,
+    /// Plugin data.
+    pub extension: Extension,
+}
+
+impl HasExtension for TexDictionary {
+    fn extension(&self) -> &Extension {
+        &self.extension
+    }
+    fn extension_mut(&mut self) -> &mut Extension {
+        &mut self.extension
+    }
+}
+
+impl TexDictionary {
+    /// `RwTexDictionaryCreate`.
+    pub fn new(device_id: u16, library_id: LibraryId) -> Self {
+        TexDictionary {
+            meta: Meta::new(library_id),
+            device_id,
+            textures: Vec::new(),
+            extension: Extension::new(library_id),
+        }
+    }
+
+    /// `RwTexDictionaryStreamRead`.
+    pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<TexDictionary> {
+        let mut cr = ContainerReader::new(c);
+        let s = cr.find_struct()?;
+        let (n, device_id, struct_tail) = ctx.scope("struct", |ctx| {
+            let mut r = s.reader();
+            let n = r.u16()?;
+            let device = r.u16()?;
+            let body = Reader::new(c.payload, c.payload_offset);
+            let n = body.check_count("textures", n.into(), 36)?;
+            Ok((n, device, ctx.struct_tail(&mut r)))
+        })?;
+        let mut textures = Vec::with_capacity(n);
+        for i in 0..n {
+            let t = cr
+                .find(TEXTURE_NATIVE, "texture native")
+                .within_with(|| format!("[{i}]"))?;
+            textures.push(ctx.scope(format!("texture native[{i}]"), |ctx| {
+                NativeTextureChunk::read(&t, ctx)
+            })?);
+        }
+        let ext = cr.find(EXTENSION, "extension")?;
+        let mut d = TexDictionary {
+            meta: Meta {
+                library_id: c.library_id,
+                struct_id: s.library_id,
+                layout: Default::default(),
+                struct_tail,
+            },
+            device_id,
+            textures,
+            extension: Extension::default(),
+        };
+        let engine = ctx.engine;
+        ctx.scope("extension", |ctx| {
+            engine.tex_dictionary.read_extension(&ext, &mut d, ctx)
+        })?;
+        d.meta.layout = cr.finish(ctx)?;
+        Ok(d)
+    }
+
+    /// `RwTexDictionaryStreamWrite`.
+    pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        let mut c = w.container(TEX_DICTIONARY, self.meta.library_id, &self.meta.layout);
+        c.child(w);
+        let m = w.begin(STRUCT, self.meta.struct_id);
+        w.u16(self.textures.len() as u16);
+        w.u16(self.device_id);
+        w.bytes(&self.meta.struct_tail);
+        w.end(m);
+        for t in &self.textures {
+            c.child(w);
+            t.write(engine, w)?;
+        }
+        c.child(w);
+        engine.tex_dictionary.write_extension(self, w)?;
+        c.finish(w);
+        Ok(())
+    }
+}
