@@ -139,6 +139,9 @@ pub struct Diagnostic {
     pub offset: u64,
     /// What was found.
     pub message: String,
+    /// Whether the finding makes the file invalid (data kept, but inconsistent: e.g. a plugin
+    /// chunk whose codec rejected it). Other diagnostics are notes.
+    pub invalid: bool,
 }
 
 impl fmt::Display for Diagnostic {

@@ -172,7 +172,7 @@ impl<O: HasExtension> KindRegistry<O> {
                     match ctx.scope(label, |ctx| codec.read(&mut r, owner, ctx)) {
                         Ok(d) if r.is_empty() => ExtData::Typed(d),
                         Ok(_) => {
-                            ctx.diag(
+                            ctx.invalid(
                                 r.offset(),
                                 format!(
                                     "{}: {} bytes left unread by the codec; kept raw",
@@ -183,7 +183,7 @@ impl<O: HasExtension> KindRegistry<O> {
                             ExtData::Raw(k.payload.to_vec())
                         }
                         Err(e) => {
-                            ctx.diag(e.offset, format!("{e}; kept raw"));
+                            ctx.invalid(e.offset, format!("{e}; kept raw"));
                             ExtData::Raw(k.payload.to_vec())
                         }
                     }

@@ -89,13 +89,23 @@ impl<'e> ReadCtx<'e> {
         self.path.join("/")
     }
 
-    /// Records a diagnostic at `offset` under the current path.
+    /// Records a note at `offset` under the current path.
     pub fn diag(&mut self, offset: u64, message: impl Into<String>) {
+        self.push_diag(offset, message.into(), false);
+    }
+
+    /// Records a finding that makes the file invalid (its data is still kept).
+    pub fn invalid(&mut self, offset: u64, message: impl Into<String>) {
+        self.push_diag(offset, message.into(), true);
+    }
+
+    fn push_diag(&mut self, offset: u64, message: String, invalid: bool) {
         let path = self.path();
         self.diagnostics.push(Diagnostic {
             path,
             offset,
-            message: message.into(),
+            message,
+            invalid,
         });
     }
 
