@@ -12,5 +12,8 @@ pub mod error;
 pub mod types;
 
 pub use error::{Diagnostic, Error, ErrorKind, Result};
+pub mod image;
+pub mod native;
 pub mod plugin;
+pub mod raster;
 pub mod stream;
