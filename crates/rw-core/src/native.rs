@@ -1159,6 +1159,7 @@ mod tests {
 
     /// A hand-built header (not produced by the encoder): platform, word 0x1102, name, format
     /// words, size, depth, one level.
+    #[allow(clippy::too_many_arguments)]
     fn header(
         platform: u32,
         raster_format: u32,

@@ -327,15 +327,15 @@ impl Raster {
                         (2 * x + 1, 2 * y + 1),
                     ] {
                         if let Some(p) = prev.pixel(sx, sy) {
-                            for c in 0..4 {
-                                sum[c] += p[c] as u32;
+                            for (s, c) in sum.iter_mut().zip(p) {
+                                *s += c as u32;
                             }
                             n += 1;
                         }
                     }
                     let o = ((y * w + x) * 4) as usize;
-                    for c in 0..4 {
-                        next.pixels[o + c] = ((sum[c] + n / 2) / n.max(1)) as u8;
+                    for (dst, s) in next.pixels[o..o + 4].iter_mut().zip(sum) {
+                        *dst = ((s + n / 2) / n.max(1)) as u8;
                     }
                 }
             }
