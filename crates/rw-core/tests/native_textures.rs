@@ -533,3 +533,60 @@ fn r_tx_5_case_insensitive_lookup() {
     let direct = Image::read(dir.join("Salmnskn.png")).unwrap();
     assert_eq!(direct, m.find_image("salmnskn", "").unwrap().1);
 }
+
+mod hostile {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A valid synthetic payload of each format (D3D9 and D3D8) to mutate.
+    fn seeds() -> Vec<Vec<u8>> {
+        let mut out = Vec::new();
+        for platform in [8u32, 9] {
+            for pf in PixelFormat::ALL {
+                let t = NativeTexture::from_rgba(platform, "s", pf, &source_levels(pf)).unwrap();
+                let mut p = Vec::new();
+                t.write(&mut p);
+                out.push(p);
+            }
+        }
+        out
+    }
+
+    fn exercise(p: &[u8]) {
+        if let Ok((t, _)) = NativeTexture::parse(p, 0) {
+            let mut out = Vec::new();
+            t.write(&mut out);
+            assert_eq!(out, p);
+            assert_eq!(t.size(), p.len());
+            for l in 0..t.num_levels() + 1 {
+                let _ = t.decode_level(l);
+            }
+            let _ = Raster::from_native(&t);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
+        /// P-21: random bytes after a D3D platform word never panic; what parses round-trips.
+        #[test]
+        fn p_21_random_payloads(platform in 8u32..10, body in proptest::collection::vec(any::<u8>(), 0..600)) {
+            let mut p = platform.to_le_bytes().to_vec();
+            p.extend_from_slice(&body);
+            exercise(&p);
+        }
+
+        /// P-21: single-byte and word mutations of valid payloads never panic.
+        #[test]
+        fn p_21_mutated_payloads(seed in 0usize..24, at in any::<usize>(), value in any::<u32>(), wide in any::<bool>()) {
+            let mut p = seeds().swap_remove(seed);
+            let at = at % p.len();
+            if wide && at + 4 <= p.len() {
+                p[at..at + 4].copy_from_slice(&value.to_le_bytes());
+            } else {
+                p[at] = value as u8;
+            }
+            exercise(&p);
+        }
+    }
+}
