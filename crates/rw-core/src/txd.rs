@@ -2,7 +2,8 @@
 //! holding platform native textures (0x15) (`RwTexDictionaryStreamRead/Write/GetSize`).
 
 use crate::engine::Engine;
-use crate::error::{Result, ResultExt};
+use crate::error::{Error, Result, ResultExt};
+use crate::native::NativeTexture;
 use crate::plugin::{Extension, HasExtension};
 use crate::stream::ids::{EXTENSION, STRUCT, TEXTURE_NATIVE, TEX_DICTIONARY};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
@@ -12,8 +13,8 @@ use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader,
 pub struct NativeTextureChunk {
     /// Stamps, unexpected children.
     pub meta: Meta,
-    /// The Struct payload, platform specific (L-19, L-20).
-    pub payload: Vec<u8>,
+    /// The Struct payload: D3D8/D3D9 decoded (L-19, L-20), other platforms raw.
+    pub native: NativeTexture,
     /// Plugin data.
     pub extension: Extension,
 }
@@ -28,16 +29,36 @@ impl HasExtension for NativeTextureChunk {
 }
 
 impl NativeTextureChunk {
+    /// A native texture chunk holding `native`, with no plugin data.
+    pub fn new(native: NativeTexture, library_id: LibraryId) -> Self {
+        NativeTextureChunk {
+            meta: Meta::new(library_id),
+            native,
+            extension: Extension::new(library_id),
+        }
+    }
+
     /// The platform ID: the first word of the payload (8 D3D8, 9 D3D9, …).
-    pub fn platform(&self) -> Option<u32> {
-        let b = self.payload.get(..4)?;
-        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    pub fn platform(&self) -> u32 {
+        self.native.platform
+    }
+
+    /// `RwTextureGetName`.
+    pub fn name(&self) -> String {
+        self.native.name()
     }
 
     /// `RwTextureStreamRead` for a native texture.
     pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<NativeTextureChunk> {
         let mut cr = ContainerReader::new(c);
         let s = cr.find_struct()?;
+        let native = ctx.scope("struct", |ctx| {
+            let (native, notes) = NativeTexture::parse(s.payload, s.payload_offset)?;
+            for (offset, msg) in notes {
+                ctx.diag(offset, msg);
+            }
+            Ok(native)
+        })?;
         let mut t = NativeTextureChunk {
             meta: Meta {
                 library_id: c.library_id,
@@ -45,7 +66,7 @@ impl NativeTextureChunk {
                 layout: Default::default(),
                 struct_tail: Vec::new(),
             },
-            payload: s.payload.to_vec(),
+            native,
             extension: Extension::default(),
         };
         let ext = cr.find(EXTENSION, "extension")?;
@@ -61,7 +82,9 @@ impl NativeTextureChunk {
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
         let mut c = w.container(TEXTURE_NATIVE, self.meta.library_id, &self.meta.layout);
         c.child(w);
-        w.leaf(STRUCT, self.meta.struct_id, &self.payload);
+        let mut payload = Vec::with_capacity(self.native.size());
+        self.native.write(&mut payload);
+        w.leaf(STRUCT, self.meta.struct_id, &payload);
         c.child(w);
         engine.texture_native.write_extension(self, w)?;
         c.finish(w);
@@ -145,6 +168,9 @@ impl TexDictionary {
 
     /// `RwTexDictionaryStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        if self.textures.len() > usize::from(u16::MAX) {
+            return Err(Error::usage("a texture dictionary holds at most 65535 textures"));
+        }
         let mut c = w.container(TEX_DICTIONARY, self.meta.library_id, &self.meta.layout);
         c.child(w);
         let m = w.begin(STRUCT, self.meta.struct_id);
