@@ -14,6 +14,16 @@ use crate::stream::ids::{
 };
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
 
+/// Fewest bytes a valid atomic chunk takes inside its clump: its header, a Struct of at least
+/// 12 bytes and an empty Extension. Atomic counts are checked against it (R-ST-14), so the
+/// atomics reserved for a count never take more than ~12 × the clump's size.
+const MIN_ATOMIC_CHUNK: usize = 3 * 12 + 12;
+
+/// Fewest bytes a valid geometry chunk takes inside a geometry list: its header, a Struct with
+/// the 16-byte header and one 24-byte morph target, a material list with a 4-byte Struct and an
+/// empty Extension (R-ST-14).
+const MIN_GEOMETRY_CHUNK: usize = 12 + (12 + 16 + 24) + (12 + 12 + 4) + 12;
+
 /// The geometry list chunk (0x1A, L-7).
 #[derive(Debug, Clone)]
 pub struct GeometryList {
@@ -122,7 +132,7 @@ impl Clump {
                     (0, 0, false)
                 };
                 let body = Reader::new(c.payload, c.payload_offset);
-                let na = body.check_count("atomics", na.into(), 24)?;
+                let na = body.check_count("atomics", na.into(), MIN_ATOMIC_CHUNK)?;
                 let nl = body.check_count("lights", nl.into(), 48)?;
                 let nc = body.check_count("cameras", nc.into(), 48)?;
                 Ok((na, nl, nc, has, ctx.struct_tail(&mut r)))
@@ -272,7 +282,7 @@ fn read_geometry_list(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<Geometr
         let mut r = s.reader();
         let n = r.i32()?;
         let body = Reader::new(c.payload, c.payload_offset);
-        let n = body.check_count("geometries", n.into(), 12)?;
+        let n = body.check_count("geometries", n.into(), MIN_GEOMETRY_CHUNK)?;
         Ok((n, ctx.struct_tail(&mut r)))
     })?;
     let mut geometries = Vec::with_capacity(n);
