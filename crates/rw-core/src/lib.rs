@@ -37,6 +37,7 @@ pub mod sample;
 pub mod spline;
 pub mod stream;
 pub mod texture;
+pub mod texture_read;
 pub mod txd;
 pub mod types;
 pub mod world;

@@ -169,7 +169,9 @@ impl TexDictionary {
     /// `RwTexDictionaryStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
         if self.textures.len() > usize::from(u16::MAX) {
-            return Err(Error::usage("a texture dictionary holds at most 65535 textures"));
+            return Err(Error::usage(
+                "a texture dictionary holds at most 65535 textures",
+            ));
         }
         let mut c = w.container(TEX_DICTIONARY, self.meta.library_id, &self.meta.layout);
         c.child(w);

@@ -29,7 +29,10 @@ pub fn run(file: Option<&Path>, sample: bool, as_json: bool) -> Result<(), Strin
     if as_json {
         let mut v = report;
         v["file"] = json!(name);
-        println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
     } else {
         print!("{}", render_text(&name, &report));
     }
@@ -218,9 +221,23 @@ fn render_text(name: &str, r: &Value) -> String {
         .as_array()
         .into_iter()
         .flatten()
-        .map(|p| format!("{} ({})", p["name"].as_str().unwrap_or(""), p["id"].as_str().unwrap_or("")))
+        .map(|p| {
+            format!(
+                "{} ({})",
+                p["name"].as_str().unwrap_or(""),
+                p["id"].as_str().unwrap_or("")
+            )
+        })
         .collect();
-    let _ = writeln!(s, "plugins: {}", if plugins.is_empty() { "none".into() } else { plugins.join(", ") });
+    let _ = writeln!(
+        s,
+        "plugins: {}",
+        if plugins.is_empty() {
+            "none".into()
+        } else {
+            plugins.join(", ")
+        }
+    );
     for d in r["diagnostics"].as_array().into_iter().flatten() {
         let _ = writeln!(s, "note: {}", d.as_str().unwrap_or(""));
     }
