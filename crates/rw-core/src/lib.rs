@@ -14,3 +14,6 @@ pub mod types;
 pub use error::{Diagnostic, Error, ErrorKind, Result};
 pub mod plugin;
 pub mod stream;
+pub mod matrix;
+pub mod frame;
+pub mod frustum;
