@@ -408,7 +408,12 @@ impl Frames {
     /// `HIERARCHY_SYNC_LTM`. With `full`, frames whose accumulated flags hold
     /// `SUBTREE_SYNC_OBJ` are pushed to `objects` and all four bits are cleared on every
     /// frame; otherwise only the LTM bits are cleared.
-    fn sync_hierarchy(&mut self, root: FrameId, full: bool, mut objects: Option<&mut Vec<FrameId>>) {
+    fn sync_hierarchy(
+        &mut self,
+        root: FrameId,
+        full: bool,
+        mut objects: Option<&mut Vec<FrameId>>,
+    ) {
         let Some(rf) = self.get_mut(root) else {
             return;
         };
@@ -429,7 +434,8 @@ impl Frames {
                 o.push(root);
             }
         }
-        let mut stack: Vec<(FrameId, u8)> = rf.children.iter().rev().map(|&c| (c, root_flags)).collect();
+        let mut stack: Vec<(FrameId, u8)> =
+            rf.children.iter().rev().map(|&c| (c, root_flags)).collect();
         while let Some((f, acc_parent)) = stack.pop() {
             let Some(fr) = self.get(f) else { continue };
             let acc = acc_parent | fr.private_flags;
@@ -457,7 +463,11 @@ impl Frames {
         self.ltm_recomputations += recomputed;
     }
 
-    fn edit_matrix(&mut self, id: FrameId, edit: impl FnOnce(&mut RwMatrix) -> Result<()>) -> Result<()> {
+    fn edit_matrix(
+        &mut self,
+        id: FrameId,
+        edit: impl FnOnce(&mut RwMatrix) -> Result<()>,
+    ) -> Result<()> {
         let f = self.frame_mut(id)?;
         edit(&mut f.modelling)?;
         let type_bits = MATRIX_TYPE_MASK | MATRIX_INTERNAL_IDENTITY;
@@ -590,21 +600,31 @@ impl Frames {
         let order = self.subtree(id)?;
         let base = self.next_id(order.len())?;
         let mut map: Vec<(FrameId, FrameId)> = Vec::with_capacity(order.len());
+        // Clone id of each original, indexed by the original's id.
+        let mut clone_of: Vec<Option<FrameId>> = vec![None; self.slots.len()];
         let new_root = base;
         for (k, &old) in order.iter().enumerate() {
             let of = self.frame(old)?;
-            let mut nf = Frame::new(of.modelling, new_root, of.stream_flags, of.extension.clone());
+            let mut nf = Frame::new(
+                of.modelling,
+                new_root,
+                of.stream_flags,
+                of.extension.clone(),
+            );
             nf.ltm = of.ltm;
             let parent = if k == 0 {
                 None
             } else {
                 of.parent
-                    .and_then(|p| map.iter().find(|&&(o, _)| o == p).map(|&(_, n)| n))
+                    .and_then(|p| clone_of.get(p.index()).copied().flatten())
             };
             nf.parent = parent;
             let new = self.push(nf);
             if let Some(p) = parent {
                 self.frame_mut(p)?.children.push(new);
+            }
+            if let Some(slot) = clone_of.get_mut(old.index()) {
+                *slot = Some(new);
             }
             map.push((old, new));
         }
@@ -661,7 +681,10 @@ impl Frames {
             if r.parent < -1 || (r.parent >= 0 && r.parent as usize >= i) {
                 return Err(Error::invalid(
                     0,
-                    format!("frame {i}: parent index {} is not −1 or below {i}", r.parent),
+                    format!(
+                        "frame {i}: parent index {} is not −1 or below {i}",
+                        r.parent
+                    ),
                 ));
             }
         }
@@ -734,5 +757,421 @@ impl Frames {
             });
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plugin::{ExtData, ExtEntry};
+
+    fn t(x: f32, y: f32, z: f32) -> RwMatrix {
+        RwMatrix::translation(V3d::new(x, y, z))
+    }
+
+    fn record(parent: i32, m: RwMatrix) -> FrameRecord {
+        FrameRecord {
+            matrix: m,
+            parent,
+            stream_flags: 3,
+            extension: Extension::default(),
+        }
+    }
+
+    /// root(0) → x(1) → [x1(2), x2(3)], root → y(4) → y1(5); every modelling = translate (1,0,0).
+    fn tree() -> Frames {
+        let m = t(1.0, 0.0, 0.0);
+        Frames::from_records(vec![
+            record(-1, m),
+            record(0, m),
+            record(1, m),
+            record(1, m),
+            record(0, m),
+            record(4, m),
+        ])
+        .unwrap()
+    }
+
+    fn synced_tree() -> Frames {
+        let mut f = tree();
+        f.sync_dirty();
+        f
+    }
+
+    #[test]
+    fn r_fr_1_ltm_composition_order() {
+        // Child rotated 90° about z under a parent translated by (5,0,0): a point (1,0,0) of
+        // the child goes to (0,1,0) by the child, then (5,1,0) by the parent.
+        let mut f = Frames::new();
+        let p = f.create().unwrap();
+        let c = f.create().unwrap();
+        f.translate(p, V3d::new(5.0, 0.0, 0.0), CombineOp::Replace)
+            .unwrap();
+        f.rotate(c, V3d::Z, 90.0, CombineOp::Replace).unwrap();
+        f.add_child(p, c).unwrap();
+        let ltm = f.get_ltm(c).unwrap();
+        let q = ltm.transform_point(V3d::X);
+        assert!((q - V3d::new(5.0, 1.0, 0.0)).length() < 1e-5, "{q}");
+    }
+
+    #[test]
+    fn r_fr_3_update_objects_flags_and_dirty_list() {
+        let mut f = synced_tree();
+        assert!(f.dirty_roots().is_empty());
+        f.translate(FrameId(2), V3d::Y, CombineOp::Postconcat)
+            .unwrap();
+        f.translate(FrameId(5), V3d::Y, CombineOp::Postconcat)
+            .unwrap();
+        f.update_objects(FrameId(0)).unwrap();
+        assert_eq!(f.dirty_roots(), &[FrameId(0)]);
+        assert_eq!(f.get(FrameId(0)).unwrap().private_flags(), 0x0F);
+        assert_eq!(f.get(FrameId(2)).unwrap().private_flags(), 0x0C);
+        assert_eq!(f.get(FrameId(1)).unwrap().private_flags(), 0);
+        assert!(f.dirty(FrameId(3)).unwrap());
+    }
+
+    #[test]
+    fn r_fr_4_only_dirty_subtrees_recomputed() {
+        let mut f = synced_tree();
+        let n = f.ltm_recomputations();
+        f.translate(FrameId(1), V3d::Y, CombineOp::Postconcat)
+            .unwrap();
+        // Querying y1 synchronises the hierarchy: x, x1, x2 are recomputed, y and y1 are not.
+        let y1 = f.get_ltm(FrameId(5)).unwrap();
+        assert_eq!(y1.pos, V3d::new(3.0, 0.0, 0.0));
+        assert_eq!(f.ltm_recomputations() - n, 3);
+        assert_eq!(f.get_ltm(FrameId(3)).unwrap().pos, V3d::new(3.0, 1.0, 0.0));
+        // OBJ bits stay, and so does the root in the dirty list.
+        assert_eq!(f.dirty_roots(), &[FrameId(0)]);
+        assert_eq!(
+            f.get(FrameId(0)).unwrap().private_flags(),
+            HIERARCHY_SYNC_OBJ
+        );
+        assert_eq!(f.get(FrameId(1)).unwrap().private_flags(), SUBTREE_SYNC_OBJ);
+        // A clean hierarchy recomputes nothing.
+        let n = f.ltm_recomputations();
+        f.get_ltm(FrameId(2)).unwrap();
+        assert_eq!(f.ltm_recomputations(), n);
+    }
+
+    #[test]
+    fn r_fr_5_mark_objects_dirty_keeps_written_ltms() {
+        let mut f = synced_tree();
+        let custom = t(10.0, 20.0, 30.0);
+        f.set_ltm(FrameId(2), custom).unwrap();
+        f.mark_objects_dirty(FrameId(2)).unwrap();
+        assert_eq!(f.dirty_roots(), &[FrameId(0)]);
+        assert_eq!(
+            f.get(FrameId(0)).unwrap().private_flags(),
+            HIERARCHY_SYNC_OBJ
+        );
+        let n = f.ltm_recomputations();
+        assert_eq!(f.get_ltm(FrameId(2)).unwrap(), custom);
+        assert_eq!(f.sync_dirty(), vec![FrameId(2)]);
+        assert_eq!(f.ltm_recomputations(), n);
+        assert_eq!(*f.get(FrameId(2)).unwrap().cached_ltm(), custom);
+        assert!(f.dirty_roots().is_empty());
+    }
+
+    #[test]
+    fn r_fr_6_sync_dirty() {
+        let mut f = tree();
+        let mut g = Frames::new();
+        // Freshly read: everything resynchronises, in depth-first order.
+        assert_eq!(f.sync_dirty(), [0, 1, 2, 3, 4, 5].map(FrameId).to_vec());
+        assert!(f.ids().all(|id| f.get(id).unwrap().private_flags() == 0));
+        assert_eq!(
+            f.get(FrameId(3)).unwrap().cached_ltm().pos,
+            V3d::new(3.0, 0.0, 0.0)
+        );
+        assert!(f.sync_dirty().is_empty());
+        // A change to x resyncs x's subtree only; several roots sync in dirty-list order.
+        let other = f.create().unwrap();
+        f.translate(FrameId(1), V3d::Y, CombineOp::Postconcat)
+            .unwrap();
+        assert_eq!(f.dirty_roots(), &[other, FrameId(0)]);
+        assert_eq!(
+            f.sync_dirty(),
+            vec![other, FrameId(1), FrameId(2), FrameId(3)]
+        );
+        assert_eq!(
+            f.get(FrameId(2)).unwrap().cached_ltm().pos,
+            V3d::new(3.0, 1.0, 0.0)
+        );
+        assert!(f.dirty_roots().is_empty());
+        assert!(g.sync_dirty().is_empty());
+        let lone = g.create().unwrap();
+        assert!(g.dirty(lone).unwrap());
+        assert_eq!(g.sync_dirty(), vec![lone]);
+        assert!(!g.dirty(lone).unwrap());
+    }
+
+    #[test]
+    fn r_fr_7_add_child() {
+        let mut f = synced_tree();
+        let n = f.create().unwrap();
+        let m = f.create().unwrap();
+        f.translate(n, V3d::Z, CombineOp::Replace).unwrap();
+        f.add_child(n, m).unwrap();
+        assert_eq!(f.dirty_roots(), &[n], "m removed from the dirty list");
+        // Move x (with its subtree) from root 0 under n: appended, root updated.
+        f.add_child(n, FrameId(1)).unwrap();
+        assert_eq!(f.children(n).unwrap(), &[m, FrameId(1)]);
+        assert_eq!(f.children(FrameId(0)).unwrap(), &[FrameId(4)]);
+        assert_eq!(f.root(FrameId(3)).unwrap(), n);
+        assert_eq!(f.get_ltm(FrameId(3)).unwrap().pos, V3d::new(2.0, 0.0, 1.0));
+        assert_eq!(f.count(n).unwrap(), 5);
+        assert_eq!(f.count(FrameId(0)).unwrap(), 3);
+        // Re-adding under the same parent moves the child to the end.
+        f.add_child(n, m).unwrap();
+        assert_eq!(f.children(n).unwrap(), &[FrameId(1), m]);
+        // Cycles.
+        assert!(f.add_child(FrameId(2), n).is_err());
+        assert!(f.add_child(FrameId(1), FrameId(1)).is_err());
+        assert!(f.add_child(FrameId(99), n).is_err());
+        assert!(f.add_child(n, FrameId(99)).is_err());
+    }
+
+    #[test]
+    fn r_fr_8_remove_child() {
+        let mut f = synced_tree();
+        f.remove_child(FrameId(4)).unwrap();
+        assert_eq!(f.root(FrameId(5)).unwrap(), FrameId(4));
+        assert_eq!(f.dirty_roots(), &[FrameId(4)]);
+        assert_eq!(f.get_ltm(FrameId(4)).unwrap().pos, V3d::new(1.0, 0.0, 0.0));
+        assert_eq!(f.get_ltm(FrameId(5)).unwrap().pos, V3d::new(2.0, 0.0, 0.0));
+        assert!(f.remove_child(FrameId(4)).is_err(), "already a root");
+        assert_eq!(f.roots().collect::<Vec<_>>(), vec![FrameId(0), FrameId(4)]);
+    }
+
+    #[test]
+    fn r_fr_9_frame_list_layout_synthetic() {
+        // Frame 3 of a chain 0 → 1 → 2 → 3 has children a, b, c (created in that order);
+        // a → a1, b → b1, c → c1. emit(a) = a, emit(b) = b, c, c's subtree, b's, a's.
+        let mut f = Frames::new();
+        let chain: Vec<FrameId> = (0..4).map(|_| f.create().unwrap()).collect();
+        for w in chain.windows(2) {
+            f.add_child(w[0], w[1]).unwrap();
+        }
+        let [a, b, c, a1, b1, c1] = [(); 6].map(|_| f.create().unwrap());
+        for (p, ch) in [
+            (chain[3], a),
+            (chain[3], b),
+            (chain[3], c),
+            (a, a1),
+            (b, b1),
+            (c, c1),
+        ] {
+            f.add_child(p, ch).unwrap();
+        }
+        let order = f.stream_order(chain[0]).unwrap();
+        let mut want = chain.clone();
+        want.extend([a, b, c, c1, b1, a1]);
+        assert_eq!(order, want);
+        let parents: Vec<i32> = f
+            .to_records(&order)
+            .unwrap()
+            .iter()
+            .map(|r| r.parent)
+            .collect();
+        assert_eq!(parents, vec![-1, 0, 1, 2, 3, 3, 3, 6, 5, 4]);
+        // A sub-hierarchy is laid out without its root's siblings.
+        assert_eq!(f.stream_order(b).unwrap(), vec![b, b1]);
+    }
+
+    #[test]
+    fn r_fr_9_records_errors() {
+        let id = RwMatrix::IDENTITY;
+        for (recs, what) in [
+            (vec![record(0, id)], "own index"),
+            (vec![record(-1, id), record(1, id)], "own index"),
+            (
+                vec![record(-1, id), record(2, id), record(-1, id)],
+                "later index",
+            ),
+            (vec![record(-1, id), record(-2, id)], "below −1"),
+        ] {
+            assert!(Frames::from_records(recs).is_err(), "{what}");
+        }
+        let mut f = tree();
+        let before = f.len();
+        assert!(f
+            .append_records(vec![
+                record(-1, RwMatrix::IDENTITY),
+                record(5, RwMatrix::IDENTITY)
+            ])
+            .is_err());
+        assert_eq!(f.len(), before);
+        // Appending offsets parent indices by the arena's size.
+        let ids = f
+            .append_records(vec![
+                record(-1, RwMatrix::IDENTITY),
+                record(0, t(0.0, 1.0, 0.0)),
+            ])
+            .unwrap();
+        assert_eq!(ids, vec![FrameId(6), FrameId(7)]);
+        assert_eq!(f.parent(FrameId(7)).unwrap(), Some(FrameId(6)));
+        assert_eq!(f.get_ltm(FrameId(7)).unwrap().pos, V3d::Y);
+
+        // to_records: duplicates, parents missing or after their child.
+        assert!(f.to_records(&[FrameId(0), FrameId(0)]).is_err());
+        assert!(f.to_records(&[FrameId(1)]).is_err());
+        assert!(f.to_records(&[FrameId(1), FrameId(0)]).is_err());
+        assert!(f.to_records(&[FrameId(42)]).is_err());
+        let recs = f.to_records(&[FrameId(6), FrameId(0), FrameId(7)]).unwrap();
+        assert_eq!(
+            recs.iter().map(|r| r.parent).collect::<Vec<_>>(),
+            vec![-1, -1, 0]
+        );
+    }
+
+    #[test]
+    fn r_fr_9_stream_flags_raw_until_edited() {
+        let mut skew = RwMatrix::IDENTITY;
+        skew.up = V3d::new(0.5, 1.0, 0.0);
+        let mut f = Frames::from_records(vec![FrameRecord {
+            matrix: skew,
+            parent: -1,
+            stream_flags: 0x1003,
+            extension: Extension::default(),
+        }])
+        .unwrap();
+        f.get_ltm(FrameId(0)).unwrap();
+        f.sync_dirty();
+        assert_eq!(f.to_records(&[FrameId(0)]).unwrap()[0].stream_flags, 0x1003);
+        f.set_identity(FrameId(0)).unwrap();
+        assert_eq!(f.get(FrameId(0)).unwrap().stream_flags, 0x21003);
+        f.scale(FrameId(0), V3d::splat(2.0), CombineOp::Postconcat)
+            .unwrap();
+        assert_eq!(f.get(FrameId(0)).unwrap().stream_flags, 0x1002);
+    }
+
+    #[test]
+    fn r_fr_10_clone_hierarchy() {
+        let mut f = synced_tree();
+        f.get_mut(FrameId(2))
+            .unwrap()
+            .extension
+            .entries
+            .push(ExtEntry {
+                plugin_id: 0x11E,
+                library_id: LibraryId::DEFAULT,
+                data: ExtData::Raw(vec![1, 2, 3]),
+            });
+        f.get_mut(FrameId(2)).unwrap().stream_flags = 0;
+        let map = f.clone_hierarchy_with_map(FrameId(1)).unwrap();
+        let olds: Vec<FrameId> = map.iter().map(|p| p.0).collect();
+        assert_eq!(olds, vec![FrameId(1), FrameId(2), FrameId(3)]);
+        let (x, x1, x2) = (map[0].1, map[1].1, map[2].1);
+        assert_eq!(f.parent(x).unwrap(), None);
+        assert_eq!(f.children(x).unwrap(), &[x1, x2]);
+        assert_eq!(f.root(x2).unwrap(), x);
+        assert_eq!(f.dirty_roots(), &[x]);
+        assert_eq!(
+            f.get(x1).unwrap().extension.raw(0x11E),
+            Some(&[1u8, 2, 3][..])
+        );
+        assert_eq!(f.get(x1).unwrap().stream_flags, 0);
+        // New root: LTM(x1) = (1,0,0) + (1,0,0).
+        let n = f.ltm_recomputations();
+        assert_eq!(f.get_ltm(x1).unwrap().pos, V3d::new(2.0, 0.0, 0.0));
+        assert_eq!(f.ltm_recomputations() - n, 3);
+        // The original is untouched.
+        assert_eq!(f.children(FrameId(1)).unwrap(), &[FrameId(2), FrameId(3)]);
+        assert_eq!(f.get_ltm(FrameId(2)).unwrap().pos, V3d::new(3.0, 0.0, 0.0));
+        let y = f.clone_hierarchy(FrameId(4)).unwrap();
+        assert_eq!(f.count(y).unwrap(), 2);
+    }
+
+    #[test]
+    fn destroy_and_destroy_hierarchy() {
+        let mut f = synced_tree();
+        f.destroy(FrameId(1)).unwrap();
+        assert!(f.get(FrameId(1)).is_none());
+        assert!(f.matrix(FrameId(1)).is_err());
+        assert!(f.translate(FrameId(1), V3d::X, CombineOp::Replace).is_err());
+        assert_eq!(f.children(FrameId(0)).unwrap(), &[FrameId(4)]);
+        // x's children are now roots of their own, marked dirty.
+        assert_eq!(f.parent(FrameId(2)).unwrap(), None);
+        assert_eq!(f.dirty_roots(), &[FrameId(2), FrameId(3)]);
+        assert_eq!(f.get_ltm(FrameId(3)).unwrap().pos, V3d::X);
+        f.destroy_hierarchy(FrameId(0)).unwrap();
+        assert_eq!(f.ids().collect::<Vec<_>>(), vec![FrameId(2), FrameId(3)]);
+        f.destroy(FrameId(2)).unwrap();
+        assert_eq!(f.dirty_roots(), &[FrameId(3)]);
+        f.destroy_hierarchy(FrameId(3)).unwrap();
+        assert!(f.is_empty());
+        assert!(f.dirty_roots().is_empty());
+        // Ids are not reused.
+        assert_eq!(f.create().unwrap(), FrameId(6));
+    }
+
+    #[test]
+    fn for_all_children_in_order_and_stops() {
+        let mut f = tree();
+        let mut seen = Vec::new();
+        f.for_all_children(FrameId(1), |_, c| {
+            seen.push(c);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(seen, vec![FrameId(2), FrameId(3)]);
+        let mut seen = Vec::new();
+        f.for_all_children(FrameId(1), |frames, c| {
+            seen.push(c);
+            frames.translate(c, V3d::Z, CombineOp::Postconcat).unwrap();
+            ControlFlow::Break(())
+        })
+        .unwrap();
+        assert_eq!(seen, vec![FrameId(2)]);
+        assert_eq!(f.get_ltm(FrameId(2)).unwrap().pos, V3d::new(3.0, 0.0, 1.0));
+        assert_eq!(f.get_ltm(FrameId(3)).unwrap().pos, V3d::new(3.0, 0.0, 0.0));
+        assert!(f
+            .for_all_children(FrameId(9), |_, _| ControlFlow::Continue(()))
+            .is_err());
+    }
+
+    #[test]
+    fn create_is_identity_and_dirty() {
+        let mut f = Frames::new();
+        let a = f.create().unwrap();
+        assert_eq!(*f.matrix(a).unwrap(), RwMatrix::IDENTITY);
+        assert_eq!(f.get(a).unwrap().stream_flags, 0x20003);
+        assert!(f.dirty(a).unwrap());
+        assert_eq!(f.count(a).unwrap(), 1);
+        assert_eq!(f.root(a).unwrap(), a);
+        // Direct matrix edits: RwMatrixUpdate + RwFrameUpdateObjects.
+        f.sync_dirty();
+        let m = f.matrix_mut(a).unwrap();
+        m.pos = V3d::new(0.0, 0.0, 4.0);
+        m.update();
+        f.update_objects(a).unwrap();
+        assert_eq!(f.get_ltm(a).unwrap().pos, V3d::new(0.0, 0.0, 4.0));
+        f.orthonormalize(a).unwrap();
+        f.rotate(a, V3d::Y, 90.0, CombineOp::Preconcat).unwrap();
+        f.transform(a, &t(1.0, 0.0, 0.0), CombineOp::Postconcat)
+            .unwrap();
+        let l = f.get_ltm(a).unwrap();
+        assert!((l.pos - V3d::new(1.0, 0.0, 4.0)).length() < 1e-5);
+        assert!((l.at - V3d::X).length() < 1e-5);
+    }
+
+    #[test]
+    fn deep_hierarchy_is_iterative() {
+        const N: usize = 200_000;
+        let recs: Vec<FrameRecord> = (0..N)
+            .map(|i| record(i as i32 - 1, t(1.0, 0.0, 0.0)))
+            .collect();
+        let mut f = Frames::from_records(recs).unwrap();
+        let last = FrameId(N as u32 - 1);
+        assert_eq!(f.get_ltm(last).unwrap().pos.x, N as f32);
+        assert_eq!(f.count(FrameId(0)).unwrap(), N);
+        assert_eq!(f.stream_order(FrameId(0)).unwrap().len(), N);
+        assert_eq!(f.sync_dirty().len(), N);
+        let c = f.clone_hierarchy(FrameId(0)).unwrap();
+        assert_eq!(f.count(c).unwrap(), N);
+        assert!(f.add_child(last, FrameId(0)).is_err());
+        f.destroy_hierarchy(FrameId(0)).unwrap();
+        assert_eq!(f.len(), N);
     }
 }

@@ -146,11 +146,7 @@ pub fn frustum_corners(ltm: &RwMatrix, view: &CameraView) -> [V3d; 8] {
             // the apex offset at z = 0, none at the view window (z = 1).
             for (i, &(sx, sy)) in SIGNS.iter().enumerate() {
                 for (k, z) in [(i, view.near), (i + 4, view.far)] {
-                    let local = V3d::new(
-                        -(1.0 - z) * ox + sx * w,
-                        (1.0 - z) * oy + sy * h,
-                        z,
-                    );
+                    let local = V3d::new(-(1.0 - z) * ox + sx * w, (1.0 - z) * oy + sy * h, z);
                     c[k] = ltm.transform_point(local);
                 }
             }
@@ -438,7 +434,10 @@ mod tests {
         }
         let singular = RwMatrix::scaling(V3d::new(1.0, 0.0, 1.0));
         assert!(view_matrix(&singular, &good).is_err());
-        assert_eq!(CameraProjection::from_raw(2).unwrap(), CameraProjection::Parallel);
+        assert_eq!(
+            CameraProjection::from_raw(2).unwrap(),
+            CameraProjection::Parallel
+        );
         assert_eq!(CameraProjection::Perspective.raw(), 1);
         assert!(CameraProjection::from_raw(0).is_err());
     }

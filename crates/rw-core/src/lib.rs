@@ -12,8 +12,8 @@ pub mod error;
 pub mod types;
 
 pub use error::{Diagnostic, Error, ErrorKind, Result};
-pub mod plugin;
-pub mod stream;
-pub mod matrix;
 pub mod frame;
 pub mod frustum;
+pub mod matrix;
+pub mod plugin;
+pub mod stream;

@@ -114,7 +114,7 @@ impl RwMatrix {
     /// from the tip of the axis, `pos = 0`. A zero or non-finite axis is an error.
     pub fn rotation(axis: V3d, degrees: f32) -> Result<RwMatrix> {
         let len = axis.length();
-        if !(len.is_finite() && len > 0.0) || !degrees.is_finite() {
+        if !(len.is_finite() && len > 0.0 && degrees.is_finite()) {
             return Err(Error::usage(format!(
                 "RwMatrixRotate: invalid axis {axis} or angle {degrees}"
             )));
@@ -198,8 +198,7 @@ impl RwMatrix {
         };
         let pos = -(inv3 * self.pos);
         let out = RwMatrix::new(inv3.x_axis, inv3.y_axis, inv3.z_axis, pos);
-        if !(out.right.is_finite() && out.up.is_finite() && out.at.is_finite() && pos.is_finite())
-        {
+        if !(out.right.is_finite() && out.up.is_finite() && out.at.is_finite() && pos.is_finite()) {
             return Err(Error::usage("RwMatrixInvert: non-finite result"));
         }
         Ok(out)
@@ -290,7 +289,7 @@ impl RwMatrix {
         }
         let v = V3d::new(q.x, q.y, q.z);
         let sin_half = v.length();
-        if !(sin_half > 1e-7) || !sin_half.is_finite() {
+        if !sin_half.is_finite() || sin_half <= 1e-7 {
             return (V3d::X, 0.0, V3d::ZERO);
         }
         let axis = v / sin_half;
@@ -667,8 +666,14 @@ mod tests {
 
     #[test]
     fn determinant_of_mirror_and_scale() {
-        assert_eq!(RwMatrix::scaling(V3d::new(2.0, 3.0, 4.0)).determinant(), 24.0);
-        assert_eq!(RwMatrix::scaling(V3d::new(-1.0, 1.0, 1.0)).determinant(), -1.0);
+        assert_eq!(
+            RwMatrix::scaling(V3d::new(2.0, 3.0, 4.0)).determinant(),
+            24.0
+        );
+        assert_eq!(
+            RwMatrix::scaling(V3d::new(-1.0, 1.0, 1.0)).determinant(),
+            -1.0
+        );
     }
 
     #[test]
@@ -731,7 +736,10 @@ mod tests {
         let a = m.to_affine();
         assert_close(a.transform_point3(p), V3d::new(7.75, 0.5, 21.0));
         let back = RwMatrix::from_affine(&a);
-        assert_eq!((back.right, back.up, back.at, back.pos), (m.right, m.up, m.at, m.pos));
+        assert_eq!(
+            (back.right, back.up, back.at, back.pos),
+            (m.right, m.up, m.at, m.pos)
+        );
         let m4 = m.to_mat4();
         assert_close(m4.transform_point3(p), V3d::new(7.75, 0.5, 21.0));
         // Column-major storage of the Mat4 = RenderWare's rows with the implied column.

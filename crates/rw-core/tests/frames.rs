@@ -11,9 +11,9 @@ use rw_core::frame::{FrameId, FrameRecord, Frames};
 use rw_core::frustum::{
     frustum_planes, frustum_test_sphere, CameraProjection, CameraView, FrustumTest,
 };
-use rw_core::matrix::CombineOp;
+use rw_core::matrix::{CombineOp, MatrixTolerance};
 use rw_core::plugin::Extension;
-use rw_core::types::{RwMatrix, Sphere, V2d, V3d};
+use rw_core::types::{RwMatrix, Sphere, V2d, V3d, MATRIX_INTERNAL_IDENTITY};
 
 fn assert_v3(got: V3d, want: [f32; 3], tol: f32, what: &str) {
     let want = V3d::from(want);
@@ -33,15 +33,30 @@ fn at_11_rotation_and_combine_order() {
     assert_v3(m.right, [0.0, 1.0, 0.0], 1e-6, "right");
     assert_v3(m.up, [-1.0, 0.0, 0.0], 1e-6, "up");
     assert_v3(m.at, [0.0, 0.0, 1.0], 1e-6, "at");
-    assert_v3(m.transform_point(V3d::X), [0.0, 1.0, 0.0], 1e-6, "(1,0,0)·M");
+    assert_v3(
+        m.transform_point(V3d::X),
+        [0.0, 1.0, 0.0],
+        1e-6,
+        "(1,0,0)·M",
+    );
 
     let mut pre = RwMatrix::translation(V3d::X);
     pre.rotate(V3d::Z, 90.0, CombineOp::Preconcat).unwrap();
-    assert_v3(pre.transform_point(V3d::X), [1.0, 1.0, 0.0], 1e-6, "PRECONCAT");
+    assert_v3(
+        pre.transform_point(V3d::X),
+        [1.0, 1.0, 0.0],
+        1e-6,
+        "PRECONCAT",
+    );
 
     let mut post = RwMatrix::translation(V3d::X);
     post.rotate(V3d::Z, 90.0, CombineOp::Postconcat).unwrap();
-    assert_v3(post.transform_point(V3d::X), [0.0, 2.0, 0.0], 1e-6, "POSTCONCAT");
+    assert_v3(
+        post.transform_point(V3d::X),
+        [0.0, 2.0, 0.0],
+        1e-6,
+        "POSTCONCAT",
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -96,7 +111,12 @@ fn at_12_ltm_dirty_propagation() {
     assert_eq!(frames.dirty_roots(), &[a, r]);
 
     let n0 = frames.ltm_recomputations();
-    assert_v3(frames.get_ltm(c).unwrap().pos, [3.0, 0.0, 0.0], 1e-4, "LTM(C)");
+    assert_v3(
+        frames.get_ltm(c).unwrap().pos,
+        [3.0, 0.0, 0.0],
+        1e-4,
+        "LTM(C)",
+    );
     assert_eq!(frames.ltm_recomputations() - n0, 3);
 
     frames
@@ -109,10 +129,24 @@ fn at_12_ltm_dirty_propagation() {
     assert!(frames.dirty(c).unwrap());
 
     let n1 = frames.ltm_recomputations();
-    assert_v3(frames.get_ltm(c).unwrap().pos, [3.0, 10.0, 0.0], 1e-4, "LTM(C)");
+    assert_v3(
+        frames.get_ltm(c).unwrap().pos,
+        [3.0, 10.0, 0.0],
+        1e-4,
+        "LTM(C)",
+    );
     assert_eq!(frames.ltm_recomputations() - n1, 3, "A, B and C recomputed");
-    assert_v3(frames.get_ltm(b).unwrap().pos, [2.0, 10.0, 0.0], 1e-4, "LTM(B)");
-    assert_eq!(frames.ltm_recomputations() - n1, 3, "B was already synchronised");
+    assert_v3(
+        frames.get_ltm(b).unwrap().pos,
+        [2.0, 10.0, 0.0],
+        1e-4,
+        "LTM(B)",
+    );
+    assert_eq!(
+        frames.ltm_recomputations() - n1,
+        3,
+        "B was already synchronised"
+    );
     // Nothing under R was touched: its cached LTMs are still the creation-time identity.
     for f in [r, r1] {
         assert_eq!(frames.get(f).unwrap().cached_ltm().pos, V3d::ZERO);
@@ -122,7 +156,12 @@ fn at_12_ltm_dirty_propagation() {
         .translate(c, V3d::new(0.0, 0.0, 1.0), CombineOp::Postconcat)
         .unwrap();
     let n2 = frames.ltm_recomputations();
-    assert_v3(frames.get_ltm(c).unwrap().pos, [3.0, 10.0, 1.0], 1e-4, "LTM(C)");
+    assert_v3(
+        frames.get_ltm(c).unwrap().pos,
+        [3.0, 10.0, 1.0],
+        1e-4,
+        "LTM(C)",
+    );
     assert_eq!(frames.ltm_recomputations() - n2, 1, "only C recomputed");
 
     // _rwFrameSyncDirty: C's objects must resynchronise; an atomic on C with its object
@@ -132,9 +171,19 @@ fn at_12_ltm_dirty_propagation() {
     assert!(frames.dirty_roots().is_empty());
     assert!(!frames.dirty(c).unwrap() && !frames.dirty(r).unwrap());
     let ltm_c = *frames.get(c).unwrap().cached_ltm();
-    assert_v3(ltm_c.transform_point(V3d::ZERO), [3.0, 10.0, 1.0], 1e-4, "world sphere");
+    assert_v3(
+        ltm_c.transform_point(V3d::ZERO),
+        [3.0, 10.0, 1.0],
+        1e-4,
+        "world sphere",
+    );
     // R's hierarchy was synchronised by the sync: R1 = (7,0,0) + (0,7,0).
-    assert_v3(frames.get_ltm(r1).unwrap().pos, [7.0, 7.0, 0.0], 1e-4, "LTM(R1)");
+    assert_v3(
+        frames.get_ltm(r1).unwrap().pos,
+        [7.0, 7.0, 0.0],
+        1e-4,
+        "LTM(R1)",
+    );
 }
 
 #[test]
@@ -149,12 +198,37 @@ fn at_13_remove_child() {
     frames.remove_child(b).unwrap();
     assert_eq!(frames.parent(b).unwrap(), None);
     assert_eq!(frames.root(c).unwrap(), b);
-    assert_v3(frames.get_ltm(b).unwrap().pos, [1.0, 0.0, 0.0], 1e-4, "LTM(B)");
-    assert_v3(frames.get_ltm(c).unwrap().pos, [2.0, 0.0, 0.0], 1e-4, "LTM(C)");
-    assert_v3(frames.get_ltm(a).unwrap().pos, [1.0, 0.0, 0.0], 1e-4, "LTM(A)");
+    assert_v3(
+        frames.get_ltm(b).unwrap().pos,
+        [1.0, 0.0, 0.0],
+        1e-4,
+        "LTM(B)",
+    );
+    assert_v3(
+        frames.get_ltm(c).unwrap().pos,
+        [2.0, 0.0, 0.0],
+        1e-4,
+        "LTM(C)",
+    );
+    assert_v3(
+        frames.get_ltm(a).unwrap().pos,
+        [1.0, 0.0, 0.0],
+        1e-4,
+        "LTM(A)",
+    );
     assert!(frames.children(a).unwrap().is_empty());
     assert_eq!(frames.count(a).unwrap(), 1);
     assert_eq!(frames.count(b).unwrap(), 2);
+    // After the removal A is no longer an ancestor of C, so AddChild(C, A) is legal here;
+    // the error case of AT-13 starts from the initial chain (next test).
+    frames.add_child(c, a).unwrap();
+    assert_eq!(frames.root(a).unwrap(), b);
+    assert_v3(
+        frames.get_ltm(a).unwrap().pos,
+        [3.0, 0.0, 0.0],
+        1e-4,
+        "LTM(A) under C",
+    );
 }
 
 #[test]
@@ -176,7 +250,12 @@ fn at_13_add_child_under_own_descendant_is_error() {
     assert_eq!(frames.children(c).unwrap(), &[] as &[FrameId]);
     assert_eq!(frames.root(c).unwrap(), a);
     assert_eq!(frames.dirty_roots(), dirty_before.as_slice());
-    assert_v3(frames.get_ltm(c).unwrap().pos, [3.0, 0.0, 0.0], 1e-4, "LTM(C)");
+    assert_v3(
+        frames.get_ltm(c).unwrap().pos,
+        [3.0, 0.0, 0.0],
+        1e-4,
+        "LTM(C)",
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -249,12 +328,21 @@ fn frame_records(path: &Path) -> Vec<FrameRecord> {
     assert_eq!(u32_at(&data, off), 0x01);
     off += 12 + u32_at(&data, off + 4) as usize;
     assert!(off < clump_end);
-    assert_eq!(u32_at(&data, off), 0x0E, "{}: no frame list", path.display());
+    assert_eq!(
+        u32_at(&data, off),
+        0x0E,
+        "{}: no frame list",
+        path.display()
+    );
     let s = off + 12;
     assert_eq!(u32_at(&data, s), 0x01, "frame list Struct");
     let payload = s + 12;
     let n = u32_at(&data, payload) as usize;
-    assert_eq!(u32_at(&data, s + 4) as usize, 4 + 56 * n, "Struct size 4 + 56·n");
+    assert_eq!(
+        u32_at(&data, s + 4) as usize,
+        4 + 56 * n,
+        "Struct size 4 + 56·n"
+    );
     (0..n)
         .map(|i| {
             let r = payload + 4 + 56 * i;
@@ -283,10 +371,7 @@ fn dff_files(root: &Path) -> Vec<PathBuf> {
             let p = entry.unwrap().path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("dff"))
-            {
+            } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("dff")) {
                 out.push(p);
             }
         }
@@ -350,7 +435,40 @@ fn r_fr_9_frame_list_layout() {
         let parents: Vec<i32> = written.iter().map(|r| r.parent).collect();
         assert_eq!(parents, file_parents, "{}", path.display());
         let flags: Vec<u32> = written.iter().map(|r| r.stream_flags).collect();
-        assert_eq!(flags, file_flags, "{}: flags written back raw", path.display());
+        assert_eq!(
+            flags,
+            file_flags,
+            "{}: flags written back raw",
+            path.display()
+        );
+
+        // The same hierarchy built by the API with ids in reverse file order (so id order
+        // says nothing), children attached in ascending file index: the layout must still
+        // reproduce the file order.
+        let mut rebuilt = Frames::new();
+        let ids: Vec<FrameId> = {
+            let mut v: Vec<FrameId> = (0..n).map(|_| rebuilt.create().unwrap()).collect();
+            v.reverse();
+            v
+        };
+        for (i, &p) in file_parents.iter().enumerate() {
+            if p >= 0 {
+                rebuilt.add_child(ids[p as usize], ids[i]).unwrap();
+            }
+        }
+        let order = rebuilt.stream_order(ids[0]).unwrap();
+        let file_index: Vec<usize> = order
+            .iter()
+            .map(|id| ids.iter().position(|x| x == id).unwrap())
+            .collect();
+        assert_eq!(file_index, (0..n).collect::<Vec<_>>(), "{}", path.display());
+        let parents: Vec<i32> = rebuilt
+            .to_records(&order)
+            .unwrap()
+            .iter()
+            .map(|r| r.parent)
+            .collect();
+        assert_eq!(parents, file_parents, "{}: rebuilt", path.display());
     }
     assert_eq!(total, 288, "frame records in the corpus (L-6)");
 }
@@ -363,15 +481,35 @@ fn at_14_corpus_ltms() {
     let l2 = frames.get_ltm(FrameId(2)).unwrap();
     assert_v3(l2.pos, [85.23904, 0.0, 67.28643], 1e-3, "tunnel LTM(2).pos");
     let l5 = frames.get_ltm(FrameId(5)).unwrap();
-    assert_v3(l5.pos, [-22.57017, 30.17274, -105.89232], 1e-3, "tunnel LTM(5).pos");
-    assert_v3(l5.at, [-0.19122, -0.12993, 0.97291], 1e-3, "tunnel LTM(5).at");
+    assert_v3(
+        l5.pos,
+        [-22.57017, 30.17274, -105.89232],
+        1e-3,
+        "tunnel LTM(5).pos",
+    );
+    assert_v3(
+        l5.at,
+        [-0.19122, -0.12993, 0.97291],
+        1e-3,
+        "tunnel LTM(5).at",
+    );
 
     let hanim = frame_records(&corpus.join("rwsdk37/examples/hanim1/models/clump.dff"));
     let mut frames = Frames::from_records(hanim).unwrap();
     let l10 = frames.get_ltm(FrameId(10)).unwrap();
-    assert_v3(l10.pos, [-6.36955, -37.95546, -0.37520], 1e-3, "hanim1 LTM(10).pos");
+    assert_v3(
+        l10.pos,
+        [-6.36955, -37.95546, -0.37520],
+        1e-3,
+        "hanim1 LTM(10).pos",
+    );
     let l56 = frames.get_ltm(FrameId(56)).unwrap();
-    assert_v3(l56.pos, [8.93494, -0.12394, 3.40316], 1e-3, "hanim1 LTM(56).pos");
+    assert_v3(
+        l56.pos,
+        [8.93494, -0.12394, 3.40316],
+        1e-3,
+        "hanim1 LTM(56).pos",
+    );
     let mut depth = 0;
     let mut f = FrameId(56);
     while let Some(p) = frames.parent(f).unwrap() {
@@ -380,4 +518,50 @@ fn at_14_corpus_ltms() {
     }
     assert_eq!(depth, 14, "frame 56 is 14 levels below the root");
     assert_eq!(f, FrameId(0));
+}
+
+#[test]
+fn r_mx_5_corpus_flags_do_not_describe_rows() {
+    let Some(corpus) = corpus() else { return };
+    // L-6: flags 0x3 ×285, 0x0 ×2, 0x20003 ×1 over the 288 records.
+    let mut hist = std::collections::BTreeMap::new();
+    for path in dff_files(&corpus) {
+        for r in frame_records(&path) {
+            *hist.entry(r.stream_flags).or_insert(0usize) += 1;
+        }
+    }
+    assert_eq!(
+        hist.into_iter().collect::<Vec<_>>(),
+        vec![(0, 2), (3, 285), (0x20003, 1)]
+    );
+    let tol = MatrixTolerance::default();
+    // hanim1: 12 frames store 3 but are not orthonormal.
+    let hanim = frame_records(&corpus.join("rwsdk37/examples/hanim1/models/clump.dff"));
+    let lying = hanim
+        .iter()
+        .filter(|r| r.stream_flags == 3 && r.matrix.classify(&tol) & 3 != 3)
+        .count();
+    assert_eq!(lying, 12);
+    // tophalf: a mirrored frame (det −1) storing flags 0; inverting it still works.
+    let top = frame_records(&corpus.join("rwsdk37/examples/hanimsub/models/tophalf.dff"));
+    let mirrored: Vec<&FrameRecord> = top
+        .iter()
+        .filter(|r| (r.matrix.determinant() + 1.0).abs() < 1e-4)
+        .collect();
+    assert_eq!(mirrored.len(), 1);
+    assert_eq!(mirrored[0].stream_flags, 0);
+    let m = mirrored[0].matrix;
+    let id = RwMatrix::multiply(&m, &m.invert().unwrap());
+    assert!(
+        id.classify(&MatrixTolerance {
+            normal: 1e-4,
+            orthogonal: 1e-4,
+            identity: 1e-4
+        }) & MATRIX_INTERNAL_IDENTITY
+            != 0
+    );
+    // The GTA root frame stores 0x20003.
+    let gta = frame_records(&corpus.join("gta/wuzimu.dff"));
+    assert_eq!(gta.len(), 33);
+    assert_eq!(gta[0].stream_flags, 0x20003);
 }
