@@ -227,7 +227,9 @@ impl Frames {
             self.update_objects(c)?;
         }
         self.dirty.retain(|&r| r != id);
-        self.slots[id.index()] = None;
+        if let Some(slot) = self.slots.get_mut(id.index()) {
+            *slot = None;
+        }
         Ok(())
     }
 
