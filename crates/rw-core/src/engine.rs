@@ -10,7 +10,7 @@ use crate::atomic::Atomic;
 use crate::camera::Camera;
 use crate::clump::Clump;
 use crate::error::{Error, Result};
-use crate::frame_list::FrameRecord;
+use crate::frame::FrameRecord;
 use crate::geometry::Geometry;
 use crate::light::Light;
 use crate::material::Material;

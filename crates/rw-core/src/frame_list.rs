@@ -3,6 +3,7 @@
 
 use crate::engine::Engine;
 use crate::error::{Error, Result};
+use crate::frame::{FrameId, FrameRecord, Frames};
 use crate::plugin::{Extension, HasExtension};
 use crate::stream::ids::{EXTENSION, FRAMELIST, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
@@ -10,18 +11,6 @@ use crate::types::RwMatrix;
 
 /// Bytes of one frame record in the frame list Struct.
 pub const FRAME_RECORD_SIZE: usize = 56;
-
-/// One frame as streamed: its modelling matrix (with the raw flags word), its parent's index
-/// (−1 for a root) and its plugin data (HAnim, user data, Rockstar node names…).
-#[derive(Debug, Clone)]
-pub struct FrameRecord {
-    /// Modelling matrix; `flags` is the stored word, written back unchanged.
-    pub matrix: RwMatrix,
-    /// Index of the parent frame in the list, or −1.
-    pub parent: i32,
-    /// Plugin data of the frame.
-    pub extension: Extension,
-}
 
 impl HasExtension for FrameRecord {
     fn extension(&self) -> &Extension {
@@ -82,6 +71,7 @@ impl FrameList {
                         flags,
                     },
                     parent,
+                    stream_flags: flags,
                     extension: Extension::default(),
                 });
             }
@@ -106,6 +96,36 @@ impl FrameList {
         })
     }
 
+    /// The runtime hierarchy of these frames (`RwFrame`s with LTMs and dirty flags): record
+    /// `i` becomes `FrameId(i)`.
+    pub fn to_frames(&self) -> Result<Frames> {
+        Frames::from_records(self.frames.clone())
+    }
+
+    /// A frame list laid out from the hierarchy under `root` in RenderWare's order (R-FR-9),
+    /// with the stamps of `self`; returns the list and, for each written record, the frame
+    /// it came from (to remap atomic, light and camera frame indices).
+    pub fn from_frames(&self, frames: &Frames, root: FrameId) -> Result<(FrameList, Vec<FrameId>)> {
+        let order = frames.stream_order(root)?;
+        let records = frames
+            .to_records(&order)?
+            .into_iter()
+            .map(|r| FrameRecord {
+                matrix: *r.matrix,
+                parent: r.parent,
+                stream_flags: r.stream_flags,
+                extension: r.extension.clone(),
+            })
+            .collect();
+        Ok((
+            FrameList {
+                meta: self.meta.clone(),
+                frames: records,
+            },
+            order,
+        ))
+    }
+
     /// `_rwFrameListStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
         let mut c = w.container(FRAMELIST, self.meta.library_id, &self.meta.layout);
@@ -124,7 +144,7 @@ impl FrameList {
             w.v3d(f.matrix.at);
             w.v3d(f.matrix.pos);
             w.i32(f.parent);
-            w.u32(f.matrix.flags);
+            w.u32(f.stream_flags);
         }
         w.bytes(&self.meta.struct_tail);
         w.end(m);

@@ -243,10 +243,10 @@ impl Geometry {
     pub fn transform(&mut self, m: &RwMatrix) {
         for t in &mut self.morph_targets {
             for v in &mut t.vertices {
-                *v = v.x * m.right + v.y * m.up + v.z * m.at + m.pos;
+                *v = m.transform_point(*v);
             }
             for n in &mut t.normals {
-                *n = (n.x * m.right + n.y * m.up + n.z * m.at).normalize_or_zero();
+                *n = m.transform_vector(*n).normalize_or_zero();
             }
             t.bounding_sphere = t.calc_bounding_sphere();
         }

@@ -5,7 +5,7 @@ use crate::atomic::Atomic;
 use crate::clump::Clump;
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::frame_list::FrameRecord;
+use crate::frame::FrameRecord;
 use crate::geometry::{flags, Geometry, Triangle};
 use crate::material::Material;
 use crate::plugin::Extension;
@@ -24,6 +24,7 @@ pub fn cube_clump() -> Result<Clump> {
             ..RwMatrix::IDENTITY
         },
         parent: -1,
+        stream_flags: 3,
         extension: Extension::new(lib),
     });
     let format = flags::TEXTURED | flags::PRELIT | flags::NORMALS | flags::LIGHT;
