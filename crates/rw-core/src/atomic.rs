@@ -9,6 +9,7 @@ use crate::plugin::registry::RightToRender;
 use crate::plugin::{Extension, HasExtension};
 use crate::stream::ids::{ATOMIC, EXTENSION, GEOMETRY, RIGHT_TO_RENDER, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
+use crate::types::Sphere;
 
 /// `rpATOMICCOLLISIONTEST`.
 pub const COLLISION_TEST: u32 = 0x01;
@@ -33,6 +34,55 @@ pub struct Atomic {
     pub inline_geometry: Option<Geometry>,
     /// Plugin data (right-to-render, MatFX, …).
     pub extension: Extension,
+    /// `RpAtomicSetGeometry` with `rpATOMICSAMEBOUNDINGSPHERE`: a sphere kept instead of
+    /// the geometry's (not streamed).
+    pub bounding_sphere: Option<Sphere>,
+    /// `RpInterpolator`: the morph-target interpolation of the atomic (not streamed).
+    pub interpolator: Interpolator,
+    /// Cached world bounding sphere; `None` when dirty.
+    pub(crate) world_sphere: Option<Sphere>,
+}
+
+/// `RpInterpolator`: which morph targets an atomic blends and where between them it is
+/// (`RpInterpolatorSetStartMorphTarget`, `…SetEndMorphTarget`, `…SetValue`, `…SetScale`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interpolator {
+    /// Start target index.
+    pub start_morph_target: u16,
+    /// End target index.
+    pub end_morph_target: u16,
+    /// `RpInterpolatorGetValue`: the current time between the targets.
+    pub time: f32,
+    /// `RpInterpolatorGetScale`: the time it takes to go from start to end.
+    pub scale: f32,
+    /// Position between the targets, `time / scale` in 0..1.
+    pub position: f32,
+}
+
+impl Default for Interpolator {
+    fn default() -> Self {
+        Interpolator {
+            start_morph_target: 0,
+            end_morph_target: 0,
+            time: 0.0,
+            scale: 1.0,
+            position: 0.0,
+        }
+    }
+}
+
+impl Interpolator {
+    /// `RpInterpolatorSetValue`: sets the time and the position `time / scale`.
+    pub fn set_value(&mut self, time: f32) {
+        self.time = time;
+        self.position = if self.scale != 0.0 { time / self.scale } else { 0.0 };
+    }
+
+    /// `RpInterpolatorSetScale`.
+    pub fn set_scale(&mut self, scale: f32) {
+        self.scale = scale;
+        self.set_value(self.time);
+    }
 }
 
 impl HasExtension for Atomic {
@@ -56,6 +106,9 @@ impl Atomic {
             unused: Some(0),
             inline_geometry: None,
             extension: Extension::new(library_id),
+            bounding_sphere: None,
+            interpolator: Interpolator::default(),
+            world_sphere: None,
         }
     }
 
@@ -108,6 +161,9 @@ impl Atomic {
                 unused,
                 inline_geometry: None,
                 extension: Extension::default(),
+                bounding_sphere: None,
+                interpolator: Interpolator::default(),
+                world_sphere: None,
             })
         })?;
         if a.unused.is_none() {

@@ -5,6 +5,7 @@ use crate::atomic::Atomic;
 use crate::camera::Camera;
 use crate::engine::Engine;
 use crate::error::{Error, Result, ResultExt};
+use crate::frame::{FrameId, Frames};
 use crate::frame_list::FrameList;
 use crate::geometry::Geometry;
 use crate::light::Light;
@@ -13,6 +14,7 @@ use crate::stream::ids::{
     ATOMIC, CAMERA, CLUMP, EXTENSION, FRAMELIST, GEOMETRY, GEOMETRY_LIST, LIGHT, STRUCT,
 };
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
+use crate::types::Sphere;
 
 /// The geometry list chunk (0x1A, L-7).
 #[derive(Debug, Clone)]
@@ -43,8 +45,12 @@ pub struct Clump {
     pub meta: Meta,
     /// Whether the Struct holds light and camera counts (12 bytes; 4 before 3.3, R-VG-5).
     pub has_light_camera_counts: bool,
-    /// The frames; frame 0 is the clump's frame (`RpClumpGetFrame`).
-    pub frame_list: FrameList,
+    /// Stamps and layout of the frame list chunk.
+    pub frame_list_meta: Meta,
+    /// The frames (`RwFrame` hierarchy with LTMs and dirty flags); frames read from a file
+    /// have `FrameId(i)` = their index in the frame list, frame 0 is the clump's frame
+    /// (`RpClumpGetFrame`). Atomics, lights and cameras refer to frames by that index.
+    pub frames: Frames,
     /// The geometry list (absent in streams before 3.4, where atomics carry their geometry).
     pub geometry_list: Option<GeometryList>,
     /// `RpClumpForAllAtomics`, in file order.
@@ -72,7 +78,8 @@ impl Clump {
         Clump {
             meta: Meta::new(library_id),
             has_light_camera_counts: true,
-            frame_list: FrameList::new(library_id),
+            frame_list_meta: Meta::new(library_id),
+            frames: Frames::new(),
             geometry_list: Some(GeometryList {
                 meta: Meta::new(library_id),
                 geometries: Vec::new(),
@@ -107,6 +114,106 @@ impl Clump {
         self.geometries().get(usize::try_from(a.geometry).ok()?)
     }
 
+    /// The frame list to write (`_rwFrameListStreamWrite`): the live frames in id order
+    /// when every parent precedes its children (frames read from a file keep their order,
+    /// R-FR-9), else laid out anew from each root in RenderWare's order. Also returns, per
+    /// frame id, its index in the written list.
+    pub fn frame_list(&self) -> Result<(FrameList, Vec<Option<usize>>)> {
+        let ids: Vec<FrameId> = self.frames.ids().collect();
+        let in_order = ids.iter().all(|&id| {
+            self.frames
+                .get(id)
+                .and_then(|f| f.parent())
+                .is_none_or(|p| p < id)
+        });
+        let order = if in_order {
+            ids
+        } else {
+            let mut order = Vec::new();
+            for root in self.frames.roots().collect::<Vec<_>>() {
+                order.extend(self.frames.stream_order(root)?);
+            }
+            order
+        };
+        let records = self
+            .frames
+            .to_records(&order)?
+            .into_iter()
+            .map(|r| crate::frame::FrameRecord {
+                matrix: *r.matrix,
+                parent: r.parent,
+                stream_flags: r.stream_flags,
+                extension: r.extension.clone(),
+            })
+            .collect();
+        let mut remap = vec![None; order.iter().map(|f| f.index() + 1).max().unwrap_or(0)];
+        for (i, f) in order.iter().enumerate() {
+            remap[f.index()] = Some(i);
+        }
+        Ok((
+            FrameList {
+                meta: self.frame_list_meta.clone(),
+                frames: records,
+            },
+            remap,
+        ))
+    }
+
+    /// `_rwFrameSyncDirty` for this clump's frames (R-FR-6): recomputes stale LTMs and marks
+    /// the world bounding spheres of atomics on resynchronised frames for recomputation.
+    pub fn sync_dirty(&mut self) {
+        let synced = self.frames.sync_dirty();
+        for a in &mut self.atomics {
+            if synced.iter().any(|f| f.index() as i64 == i64::from(a.frame)) {
+                a.world_sphere = None;
+            }
+        }
+    }
+
+    /// `RpAtomicGetBoundingSphere` for atomic `i`: its geometry's morph-target sphere, or
+    /// the component-wise lerp of the interpolator's start and end targets (R-AC-4).
+    pub fn atomic_bounding_sphere(&self, i: usize) -> Option<Sphere> {
+        let a = self.atomics.get(i)?;
+        if let Some(s) = a.bounding_sphere {
+            return Some(s);
+        }
+        let g = self.atomic_geometry(i)?;
+        let ip = &a.interpolator;
+        let start = g.morph_targets.get(ip.start_morph_target as usize)?.bounding_sphere;
+        let end = g
+            .morph_targets
+            .get(ip.end_morph_target as usize)
+            .map_or(start, |t| t.bounding_sphere);
+        let t = ip.position;
+        Some(Sphere {
+            center: start.center.lerp(end.center, t),
+            radius: start.radius + (end.radius - start.radius) * t,
+        })
+    }
+
+    /// `RpAtomicGetWorldBoundingSphere` for atomic `i` (R-AC-4): the object sphere's centre
+    /// through the frame's LTM, the radius scaled by the LTM's largest row length. Cached
+    /// until a frame sync marks it dirty.
+    pub fn atomic_world_bounding_sphere(&mut self, i: usize) -> Result<Sphere> {
+        if let Some(s) = self.atomics.get(i).and_then(|a| a.world_sphere) {
+            if self.frames.dirty_roots().is_empty() {
+                return Ok(s);
+            }
+        }
+        let sphere = self
+            .atomic_bounding_sphere(i)
+            .ok_or_else(|| Error::usage(format!("atomic {i} has no geometry")))?;
+        let frame = self.atomics[i].frame;
+        let ltm = self.frames.get_ltm(FrameId(frame.max(0) as u32))?;
+        let scale = ltm.right.length().max(ltm.up.length()).max(ltm.at.length());
+        let world = Sphere {
+            center: ltm.transform_point(sphere.center),
+            radius: sphere.radius * scale,
+        };
+        self.atomics[i].world_sphere = Some(world);
+        Ok(world)
+    }
+
     /// `RpClumpStreamRead`.
     pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<Clump> {
         let mut cr = ContainerReader::new(c);
@@ -136,6 +243,8 @@ impl Clump {
             None
         };
         let num_frames = frame_list.frames.len();
+        let frame_list_meta = frame_list.meta.clone();
+        let frames = frame_list.to_frames().map_err(|e| e.within("frame list"))?;
         let num_geometries = geometry_list.as_ref().map_or(0, |g| g.geometries.len());
         let mut atomics = Vec::with_capacity(num_atomics);
         for i in 0..num_atomics {
@@ -178,7 +287,8 @@ impl Clump {
                 struct_tail,
             },
             has_light_camera_counts: has_counts,
-            frame_list,
+            frame_list_meta,
+            frames,
             geometry_list,
             atomics,
             lights,
@@ -200,9 +310,18 @@ impl Clump {
                 "a clump with a 4-byte struct (before 3.3) cannot hold lights or cameras",
             ));
         }
-        let num_frames = self.frame_list.frames.len();
+        let (frame_list, remap) = self.frame_list()?;
+        let num_frames = frame_list.frames.len();
+        let frame_index = |f: i32| -> Result<i32> {
+            usize::try_from(f)
+                .ok()
+                .and_then(|f| remap.get(f).copied().flatten())
+                .map(|i| i as i32)
+                .ok_or_else(|| Error::usage(format!("frame {f} is not among the clump's frames")))
+        };
         for (i, a) in self.atomics.iter().enumerate() {
-            check_index(a.frame, num_frames, "frame", 0).within_with(|| format!("atomic[{i}]"))?;
+            check_index(frame_index(a.frame)?, num_frames, "frame", 0)
+                .within_with(|| format!("atomic[{i}]"))?;
             if a.inline_geometry.is_none() {
                 check_index(a.geometry, self.geometries().len(), "geometry", 0)
                     .within_with(|| format!("atomic[{i}]"))?;
@@ -219,7 +338,7 @@ impl Clump {
         w.bytes(&self.meta.struct_tail);
         w.end(m);
         c.child(w);
-        self.frame_list.write(engine, w)?;
+        frame_list.write(engine, w)?;
         if let Some(gl) = &self.geometry_list {
             c.child(w);
             let mut gc = w.container(GEOMETRY_LIST, gl.meta.library_id, &gl.meta.layout);
@@ -236,15 +355,22 @@ impl Clump {
         }
         for a in &self.atomics {
             c.child(w);
-            a.write(engine, w)?;
+            let frame = frame_index(a.frame)?;
+            if frame == a.frame {
+                a.write(engine, w)?;
+            } else {
+                let mut moved = a.clone();
+                moved.frame = frame;
+                moved.write(engine, w)?;
+            }
         }
         for l in &self.lights {
-            write_attached(&mut c, w, l);
+            write_attached(&mut c, w, l, frame_index(l.frame)?);
             c.child(w);
             l.object.write(engine, w)?;
         }
         for cam in &self.cameras {
-            write_attached(&mut c, w, cam);
+            write_attached(&mut c, w, cam, frame_index(cam.frame)?);
             c.child(w);
             cam.object.write(engine, w)?;
         }
@@ -317,10 +443,15 @@ fn read_attached<T>(
     })
 }
 
-fn write_attached<T>(c: &mut crate::stream::ContainerWriter<'_>, w: &mut Writer, a: &Attached<T>) {
+fn write_attached<T>(
+    c: &mut crate::stream::ContainerWriter<'_>,
+    w: &mut Writer,
+    a: &Attached<T>,
+    frame: i32,
+) {
     c.child(w);
     let m = w.begin(STRUCT, a.struct_id);
-    w.i32(a.frame);
+    w.i32(frame);
     w.bytes(&a.struct_tail);
     w.end(m);
 }

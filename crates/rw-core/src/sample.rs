@@ -5,7 +5,7 @@ use crate::atomic::Atomic;
 use crate::clump::Clump;
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::frame::FrameRecord;
+use crate::frame::{FrameRecord, Frames};
 use crate::geometry::{flags, Geometry, Triangle};
 use crate::material::Material;
 use crate::plugin::Extension;
@@ -18,7 +18,7 @@ use crate::types::{Rgba, RwMatrix, TexCoords, V3d};
 pub fn cube_clump() -> Result<Clump> {
     let lib = LibraryId::DEFAULT;
     let mut clump = Clump::new(lib);
-    clump.frame_list.frames.push(FrameRecord {
+    clump.frames = Frames::from_records(vec![FrameRecord {
         matrix: RwMatrix {
             flags: 3,
             ..RwMatrix::IDENTITY
@@ -26,7 +26,7 @@ pub fn cube_clump() -> Result<Clump> {
         parent: -1,
         stream_flags: 3,
         extension: Extension::new(lib),
-    });
+    }])?;
     let format = flags::TEXTURED | flags::PRELIT | flags::NORMALS | flags::LIGHT;
     let mut g = Geometry::new(8, 12, format)?;
     let t = &mut g.morph_targets[0];

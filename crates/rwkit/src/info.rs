@@ -168,7 +168,7 @@ fn clump_summary(c: &Clump) -> Value {
         .collect();
     json!({
         "kind": "clump",
-        "frames": c.frame_list.frames.len(),
+        "frames": c.frames.len(),
         "atomics": c.atomics.len(),
         "lights": c.lights.len(),
         "cameras": c.cameras.len(),
