@@ -75,7 +75,11 @@ impl Interpolator {
     /// `RpInterpolatorSetValue`: sets the time and the position `time / scale`.
     pub fn set_value(&mut self, time: f32) {
         self.time = time;
-        self.position = if self.scale != 0.0 { time / self.scale } else { 0.0 };
+        self.position = if self.scale != 0.0 {
+            time / self.scale
+        } else {
+            0.0
+        };
     }
 
     /// `RpInterpolatorSetScale`.

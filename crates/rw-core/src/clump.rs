@@ -164,7 +164,10 @@ impl Clump {
     pub fn sync_dirty(&mut self) {
         let synced = self.frames.sync_dirty();
         for a in &mut self.atomics {
-            if synced.iter().any(|f| f.index() as i64 == i64::from(a.frame)) {
+            if synced
+                .iter()
+                .any(|f| f.index() as i64 == i64::from(a.frame))
+            {
                 a.world_sphere = None;
             }
         }
@@ -179,7 +182,10 @@ impl Clump {
         }
         let g = self.atomic_geometry(i)?;
         let ip = &a.interpolator;
-        let start = g.morph_targets.get(ip.start_morph_target as usize)?.bounding_sphere;
+        let start = g
+            .morph_targets
+            .get(ip.start_morph_target as usize)?
+            .bounding_sphere;
         let end = g
             .morph_targets
             .get(ip.end_morph_target as usize)
