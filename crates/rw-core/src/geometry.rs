@@ -35,6 +35,22 @@ pub mod flags {
     pub const NATIVE_INSTANCE: u32 = 0x0200_0000;
 }
 
+/// `RpGeometryLockMode` values.
+pub mod lock {
+    /// `rpGEOMETRYLOCKPOLYGONS`.
+    pub const POLYGONS: u32 = 0x01;
+    /// `rpGEOMETRYLOCKVERTICES`.
+    pub const VERTICES: u32 = 0x02;
+    /// `rpGEOMETRYLOCKNORMALS`.
+    pub const NORMALS: u32 = 0x04;
+    /// `rpGEOMETRYLOCKPRELIGHT`.
+    pub const PRELIGHT: u32 = 0x08;
+    /// `rpGEOMETRYLOCKTEXCOORDS1` (sets 2–8 follow at 0x20 … 0x800).
+    pub const TEXCOORDS1: u32 = 0x10;
+    /// `rpGEOMETRYLOCKALL`.
+    pub const ALL: u32 = 0xFFF;
+}
+
 /// `rwMAXTEXTURECOORDS`.
 pub const MAX_TEX_COORD_SETS: usize = 8;
 /// Largest vertex count u16 indices can address (R-GE-11).
@@ -126,6 +142,8 @@ pub struct Geometry {
     pub materials: MaterialList,
     /// Plugin data: BinMesh ([`MeshHeader`]), native data, skin, morph, …
     pub extension: Extension,
+    /// Current lock flags ([`lock`]); not streamed. New geometries start locked (ALL).
+    pub lock_mode: u32,
 }
 
 impl HasExtension for Geometry {
@@ -187,7 +205,83 @@ impl Geometry {
             }],
             materials: MaterialList::new(lib),
             extension: Extension::new(lib),
+            lock_mode: lock::ALL,
         })
+    }
+
+    /// `RpGeometryLock`: adds `mode` to the lock flags.
+    pub fn lock(&mut self, mode: u32) {
+        self.lock_mode |= mode & lock::ALL;
+    }
+
+    /// `RpGeometryUnlock`: rebuilds the mesh header when the polygons were locked (R-GE-8)
+    /// and recomputes nothing else.
+    pub fn unlock(&mut self) {
+        if self.lock_mode & lock::POLYGONS != 0 {
+            self.rebuild_meshes();
+        }
+        self.lock_mode = 0;
+    }
+
+    /// `RpGeometryAddMorphTargets`: appends `n` targets with vertices (and normals when the
+    /// geometry has NORMALS), copying nothing; returns the index of the first.
+    pub fn add_morph_targets(&mut self, n: usize) -> usize {
+        let first = self.morph_targets.len();
+        let nv = self.vertex_count();
+        let normals = self.format & flags::NORMALS != 0;
+        for _ in 0..n {
+            self.morph_targets.push(MorphTarget {
+                bounding_sphere: Sphere::default(),
+                has_vertices: 1,
+                has_normals: i32::from(normals),
+                vertices: vec![V3d::ZERO; nv],
+                normals: if normals {
+                    vec![V3d::ZERO; nv]
+                } else {
+                    Vec::new()
+                },
+            });
+        }
+        first
+    }
+
+    /// `RpGeometryRemoveMorphTarget`: the last target cannot be removed (R-GE-10).
+    pub fn remove_morph_target(&mut self, i: usize) -> Result<()> {
+        if self.morph_targets.len() <= 1 || i >= self.morph_targets.len() {
+            return Err(Error::usage(format!(
+                "cannot remove morph target {i} of {}",
+                self.morph_targets.len()
+            )));
+        }
+        self.morph_targets.remove(i);
+        Ok(())
+    }
+
+    /// `RtGeometryCalculateVertexNormals`: each vertex normal is the angle-weighted average
+    /// of the normals of the triangles around it, unit length (zero where no triangle uses
+    /// the vertex), for every morph target; sets the NORMALS flag.
+    pub fn calculate_vertex_normals(&mut self) {
+        for t in &mut self.morph_targets {
+            let mut acc = vec![V3d::ZERO; t.vertices.len()];
+            for tri in &self.triangles {
+                let [a, b, c] = tri.vertices.map(usize::from);
+                let (Some(&pa), Some(&pb), Some(&pc)) =
+                    (t.vertices.get(a), t.vertices.get(b), t.vertices.get(c))
+                else {
+                    continue;
+                };
+                let n = (pb - pa).cross(pc - pa).normalize_or_zero();
+                for (i, p, q, r) in [(a, pa, pb, pc), (b, pb, pc, pa), (c, pc, pa, pb)] {
+                    let angle = (q - p).angle_between(r - p);
+                    if angle.is_finite() {
+                        acc[i] += n * angle;
+                    }
+                }
+            }
+            t.normals = acc.into_iter().map(V3d::normalize_or_zero).collect();
+            t.has_normals = 1;
+        }
+        self.format |= flags::NORMALS;
     }
 
     /// `RpGeometryGetFlags`: bits 0–7 of the format word.
@@ -467,6 +561,7 @@ fn read_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Res
         morph_targets,
         materials: MaterialList::new(c.library_id),
         extension: Extension::default(),
+        lock_mode: 0,
     })
 }
 
@@ -507,6 +602,45 @@ mod tests {
         assert_eq!(tex_coord_sets(0x80), Ok(2));
         assert_eq!(tex_coord_sets(0x0003_0004), Ok(3));
         assert!(tex_coord_sets(0x0009_0004).is_err());
+    }
+
+    /// R-GE-8: unlocking after a polygon lock rebuilds the meshes from the triangles; the
+    /// vertex normals of a flat square point along its face normal.
+    #[test]
+    fn r_ge_8_unlock_rebuilds_meshes_and_normals() {
+        let mut g = Geometry::new(4, 2, 0).unwrap();
+        let t = &mut g.morph_targets[0];
+        t.vertices = vec![V3d::ZERO, V3d::X, V3d::new(1.0, 1.0, 0.0), V3d::Y];
+        g.triangles[0] = Triangle {
+            vertices: [0, 1, 2],
+            material: 0,
+        };
+        g.triangles[1] = Triangle {
+            vertices: [0, 2, 3],
+            material: 0,
+        };
+        assert!(g.mesh_header().is_none());
+        g.unlock();
+        let h = g
+            .mesh_header()
+            .expect("unlock after a polygon lock builds meshes");
+        assert_eq!(h.meshes[0].indices, vec![0, 1, 2, 0, 2, 3]);
+        g.calculate_vertex_normals();
+        for n in &g.morph_targets[0].normals {
+            assert!((*n - V3d::Z).length() < 1e-6);
+        }
+        g.lock(lock::VERTICES);
+        g.triangles.pop();
+        g.unlock();
+        assert_eq!(
+            g.mesh_header().unwrap().total_indices(),
+            6,
+            "no polygon lock: meshes kept"
+        );
+        assert_eq!(g.add_morph_targets(2), 1);
+        assert!(g.remove_morph_target(5).is_err());
+        g.remove_morph_target(1).unwrap();
+        assert_eq!(g.morph_targets.len(), 2);
     }
 
     /// AT-22 (R-GE-6): the bounding sphere of a unit cube, and after scaling by 2.

@@ -38,6 +38,25 @@ impl Clone for Box<dyn PluginData> {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Typed data is found by its concrete type (the box itself is not mistaken for it).
+    #[test]
+    fn typed_data_downcasts_through_the_box() {
+        #[derive(Debug, Clone, PartialEq)]
+        struct D(u32);
+        let mut e = Extension::default();
+        e.set(7, Box::new(D(5)));
+        assert_eq!(e.get::<D>(), Some(&D(5)));
+        e.get_mut::<D>().unwrap().0 = 6;
+        assert_eq!(e.get::<D>(), Some(&D(6)));
+        let c = e.clone();
+        assert_eq!(c.get::<D>(), Some(&D(6)));
+    }
+}
+
 /// The payload of one plugin chunk.
 #[derive(Debug, Clone)]
 pub enum ExtData {
@@ -87,7 +106,7 @@ impl Extension {
     /// Typed data of type `T`, if a codec decoded some.
     pub fn get<T: PluginData>(&self) -> Option<&T> {
         self.entries.iter().find_map(|e| match &e.data {
-            ExtData::Typed(d) => d.as_any().downcast_ref::<T>(),
+            ExtData::Typed(d) => (**d).as_any().downcast_ref::<T>(),
             ExtData::Raw(_) => None,
         })
     }
@@ -95,7 +114,7 @@ impl Extension {
     /// Mutable typed data of type `T`.
     pub fn get_mut<T: PluginData>(&mut self) -> Option<&mut T> {
         self.entries.iter_mut().find_map(|e| match &mut e.data {
-            ExtData::Typed(d) => d.as_any_mut().downcast_mut::<T>(),
+            ExtData::Typed(d) => (**d).as_any_mut().downcast_mut::<T>(),
             ExtData::Raw(_) => None,
         })
     }
