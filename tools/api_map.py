@@ -26,11 +26,22 @@ for p in sorted((ROOT / "crates").glob("*/src/**/*.rs")):
     lines = p.read_text().splitlines()
     doc = []
     owner = None
+    struct_owner = None
     for line in lines:
         s = line.strip()
         if s.startswith("///") or s.startswith("//!"):
             doc.append(s)
             continue
+        fm = re.match(r"^\s+pub\s+([a-z_][a-z0-9_]*)\s*:", line)
+        if doc and fm and struct_owner:
+            names = set(NAME.findall(" ".join(doc)))
+            for n in names:
+                found.setdefault(n, set()).add(f"{module_path(p)}::{struct_owner}::{fm.group(1)}")
+            doc = []
+            continue
+        sm = re.match(r"^pub\s+(?:struct|enum)\s+([A-Za-z0-9_]+)", line)
+        if sm:
+            struct_owner = sm.group(1)
         if doc:
             m = ITEM.match(line)
             names = set(NAME.findall(" ".join(doc)))

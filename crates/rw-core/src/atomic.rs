@@ -21,12 +21,12 @@ pub const RENDER: u32 = 0x04;
 pub struct Atomic {
     /// Stamps, unexpected children, struct tail.
     pub meta: Meta,
-    /// `RpAtomicGetFrame`: index in the clump's frame list.
+    /// `RpAtomicGetFrame`, `RpAtomicSetFrame`: index in the clump's frame list.
     pub frame: i32,
     /// `RpAtomicGetGeometry`: index in the clump's geometry list (pre-3.4 streams: the raw
     /// second word; the geometry is inline).
     pub geometry: i32,
-    /// `RpAtomicGetFlags`.
+    /// `RpAtomicGetFlags`, `RpAtomicSetFlags`.
     pub flags: u32,
     /// The unused fourth word, raw (absent in 12-byte pre-3.4 structs).
     pub unused: Option<i32>,
@@ -43,7 +43,7 @@ pub struct Atomic {
     pub(crate) world_sphere: Option<Sphere>,
 }
 
-/// `RpInterpolator`: which morph targets an atomic blends and where between them it is
+/// `RpInterpolator` (`RpInterpolatorSetStartMorphTarget`, `RpInterpolatorSetEndMorphTarget`): which morph targets an atomic blends and where between them it is
 /// (`RpInterpolatorSetStartMorphTarget`, `…SetEndMorphTarget`, `…SetValue`, `…SetScale`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interpolator {

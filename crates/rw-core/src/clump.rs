@@ -38,6 +38,18 @@ pub struct Attached<T> {
     pub object: T,
 }
 
+/// The objects attached to one frame (`RwFrameForAllObjects`), as indices into the clump's
+/// atomics, lights and cameras.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct FrameObjects {
+    /// Atomic indices.
+    pub atomics: Vec<usize>,
+    /// Light indices.
+    pub lights: Vec<usize>,
+    /// Camera indices.
+    pub cameras: Vec<usize>,
+}
+
 /// `RpClump`.
 #[derive(Debug, Clone)]
 pub struct Clump {
@@ -53,11 +65,11 @@ pub struct Clump {
     pub frames: Frames,
     /// The geometry list (absent in streams before 3.4, where atomics carry their geometry).
     pub geometry_list: Option<GeometryList>,
-    /// `RpClumpForAllAtomics`, in file order.
+    /// `RpClumpForAllAtomics`, `RpClumpGetNumAtomics`, `RpClumpAddAtomic`: in file order.
     pub atomics: Vec<Atomic>,
-    /// `RpClumpForAllLights`, in file order.
+    /// `RpClumpForAllLights`, `RpClumpAddLight`: in file order.
     pub lights: Vec<Attached<Light>>,
-    /// `RpClumpForAllCameras`, in file order.
+    /// `RpClumpForAllCameras`, `RpClumpAddCamera`: in file order.
     pub cameras: Vec<Attached<Camera>>,
     /// Plugin data.
     pub extension: Extension,
@@ -103,6 +115,17 @@ impl Clump {
         self.geometry_list
             .as_mut()
             .map_or(&mut [][..], |g| &mut g.geometries[..])
+    }
+
+    /// `RwFrameForAllObjects` for `frame`: the indices of the atomics, lights and cameras
+    /// attached to it.
+    pub fn frame_objects(&self, frame: FrameId) -> FrameObjects {
+        let on = |f: i32| i64::from(f) == frame.index() as i64;
+        FrameObjects {
+            atomics: (0..self.atomics.len()).filter(|&i| on(self.atomics[i].frame)).collect(),
+            lights: (0..self.lights.len()).filter(|&i| on(self.lights[i].frame)).collect(),
+            cameras: (0..self.cameras.len()).filter(|&i| on(self.cameras[i].frame)).collect(),
+        }
     }
 
     /// `RpAtomicGetGeometry` for atomic `i`: from the geometry list, or inline (pre-3.4).

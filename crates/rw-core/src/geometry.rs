@@ -87,7 +87,7 @@ pub struct Triangle {
 /// `RpMorphTarget`: one key shape of a geometry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MorphTarget {
-    /// `RpMorphTargetGetBoundingSphere`: as stored, never recomputed (R-GE-6).
+    /// `RpMorphTargetGetBoundingSphere`, `RpMorphTargetSetBoundingSphere`: as stored, never recomputed (R-GE-6).
     pub bounding_sphere: Sphere,
     /// The stored "has vertices" word (R-GE-3).
     pub has_vertices: i32,
@@ -117,7 +117,8 @@ impl MorphTarget {
     }
 }
 
-/// `RpGeometry`.
+/// `RpGeometry` (`RpGeometryDestroy` = `Drop`; geometries shared between atomics are
+/// referenced by index in the clump's geometry list, `RpGeometryAddRef`).
 #[derive(Debug, Clone)]
 pub struct Geometry {
     /// Stamps, unexpected children, struct tail.
@@ -134,9 +135,10 @@ pub struct Geometry {
     pub prelit: Option<Vec<Rgba>>,
     /// `RpGeometryGetVertexTexCoords`: one array per set.
     pub tex_coords: Vec<Vec<TexCoords>>,
-    /// `RpGeometryGetTriangles`.
+    /// `RpGeometryGetTriangles` (`RpGeometryTriangleSetVertexIndices`,
+    /// `RpGeometryTriangleSetMaterial` write its entries).
     pub triangles: Vec<Triangle>,
-    /// Morph targets (at least one).
+    /// Morph targets (at least one; `RpGeometryGetMorphTarget`).
     pub morph_targets: Vec<MorphTarget>,
     /// The material list.
     pub materials: MaterialList,

@@ -32,13 +32,13 @@ pub const LIGHT_WORLD: u16 = 0x02;
 pub struct Light {
     /// Stamps, unexpected children, struct tail.
     pub meta: Meta,
-    /// `RpLightGetRadius`.
+    /// `RpLightGetRadius`, `RpLightSetRadius`.
     pub radius: f32,
-    /// `RpLightGetColor` (alpha is not streamed and reads as 1).
+    /// `RpLightGetColor`, `RpLightSetColor` (alpha is not streamed and reads as 1).
     pub color: RgbaReal,
     /// The stored fifth word: `minusCosAngle`, or tan(cone angle) before 3.3 (R-VG-1).
     pub angle_word: f32,
-    /// `RpLightGetFlags`.
+    /// `RpLightGetFlags`, `RpLightSetFlags`.
     pub flags: u16,
     /// `RpLightGetType`.
     pub light_type: u16,

@@ -10,20 +10,21 @@ use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer}
 use crate::texture::Texture;
 use crate::types::{Rgba, SurfaceProperties};
 
-/// `RpMaterial`.
+/// `RpMaterial` (`RpMaterialCreate` = [`Material::new`], `RpMaterialClone` = `Clone`,
+/// `RpMaterialDestroy` = `Drop`).
 #[derive(Debug, Clone)]
 pub struct Material {
     /// Stamps, unexpected children, struct tail.
     pub meta: Meta,
     /// Unused flags word (0 in real files), raw.
     pub flags: i32,
-    /// `RpMaterialGetColor`.
+    /// `RpMaterialGetColor`, `RpMaterialSetColor`.
     pub color: Rgba,
     /// The word after the colour: garbage in RenderWare's files (P-4), raw.
     pub unused: u32,
     /// The stored "is textured" word; a Texture chunk follows iff non-zero.
     pub is_textured: i32,
-    /// `RpMaterialGetSurfaceProperties`; `None` in streams before 3.4 (R-VG-4), where the
+    /// `RpMaterialGetSurfaceProperties`, `RpMaterialSetSurfaceProperties`; `None` in streams before 3.4 (R-VG-4), where the
     /// geometry's apply (see [`Material::effective_surface_properties`]).
     pub surface_props: Option<SurfaceProperties>,
     /// Surface properties inherited from a pre-3.4 geometry (not written back).

@@ -270,6 +270,64 @@ struct SectorContext {
 }
 
 impl World {
+    /// `RpWorldCreate(bbox)`: an empty 3.7 world, one empty atomic sector filling `bbox`.
+    pub fn new(bbox: BBox) -> World {
+        let lib = LibraryId::DEFAULT;
+        let mut sector = empty_sector(lib);
+        sector.inf = bbox.inf;
+        sector.sup = bbox.sup;
+        World {
+            meta: Meta::new(lib),
+            root_is_world_sector: 1,
+            inv_world_origin: V3d::ZERO,
+            surface_props: None,
+            num_triangles: 0,
+            num_vertices: 0,
+            num_plane_sectors: 0,
+            num_world_sectors: 1,
+            col_sector_size: 0,
+            format: SECTORS_OVERLAP,
+            bbox: Some(bbox),
+            materials: MaterialList::new(lib),
+            root: Sector::Atomic(Box::new(sector)),
+            extension: Extension::new(lib),
+        }
+    }
+
+    /// `RpWorldGetBBox`: the stored box, or (old layout) the union of the sector boxes.
+    pub fn bounding_box(&self) -> BBox {
+        if let Some(b) = self.bbox {
+            return b;
+        }
+        let sectors = self.world_sectors();
+        let mut b = sectors.first().map(|s| s.bbox()).unwrap_or_default();
+        for s in &sectors {
+            b.add_point(s.inf);
+            b.add_point(s.sup);
+        }
+        b
+    }
+
+    /// `RpWorldGetOrigin`: `−invWorldOrigin`.
+    pub fn origin(&self) -> V3d {
+        -self.inv_world_origin
+    }
+
+    /// `RpWorldGetFlags`: bits 0–7 of the format word.
+    pub fn flags(&self) -> u32 {
+        self.format & 0xFF
+    }
+
+    /// `RpWorldSetFlags`: changes bits 0–7 only.
+    pub fn set_flags(&mut self, f: u32) {
+        self.format = (self.format & !0xFF) | (f & 0xFF);
+    }
+
+    /// `RpWorldForAllMaterials`: materials in slot order.
+    pub fn materials(&self) -> impl Iterator<Item = &crate::material::Material> {
+        self.materials.iter()
+    }
+
     /// `RpWorldGetNumMaterials`.
     pub fn num_materials(&self) -> usize {
         self.materials.len()

@@ -212,3 +212,40 @@ fn at_15_bone_consistency() {
         }
     }
 }
+
+/// `RwFrameForAllObjects` on `uvanim/models/tunnel.dff` (AT-31's layout): atomics on frames 3
+/// and 1, the ambient light on frame 2, the directional light on 4, the camera on 5.
+#[test]
+fn frame_objects_of_tunnel() {
+    let Some(root) = common::corpus() else { return };
+    let e = Engine::default();
+    let bytes = common::read(&root, "rwsdk37/examples/uvanim/models/tunnel.dff");
+    let file = RwFile::read(&bytes, &e).unwrap().file;
+    let c = file.clump().unwrap();
+    assert_eq!(c.frame_objects(FrameId(3)).atomics, vec![0]);
+    assert_eq!(c.frame_objects(FrameId(1)).atomics, vec![1]);
+    assert_eq!(c.frame_objects(FrameId(2)).lights, vec![0]);
+    assert_eq!(c.frame_objects(FrameId(4)).lights, vec![1]);
+    assert_eq!(c.frame_objects(FrameId(5)).cameras, vec![0]);
+    assert_eq!(c.frame_objects(FrameId(0)), Default::default());
+}
+
+/// `RpWorldCreate(bbox)`: one empty sector filling the box; it writes and reads back.
+#[test]
+fn world_create_round_trip() {
+    use rw_core::types::BBox;
+    use rw_core::world::World;
+    let e = Engine::default();
+    let b = BBox { sup: V3d::splat(10.0), inf: V3d::splat(-10.0) };
+    let w = World::new(b);
+    assert_eq!(w.world_sectors().len(), 1);
+    assert_eq!(w.bounding_box(), b);
+    let mut out = Writer::new();
+    w.write(&e, &mut out).unwrap();
+    let bytes = out.into_bytes();
+    let back = RwFile::read(&bytes, &e).unwrap();
+    let w2 = back.file.world().unwrap();
+    assert_eq!(w2.world_sectors()[0].bbox(), b);
+    assert!(back.diagnostics.is_empty(), "{:?}", back.diagnostics);
+    assert_eq!(back.file.to_bytes(&e).unwrap(), bytes);
+}
