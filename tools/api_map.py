@@ -32,6 +32,8 @@ for p in sorted((ROOT / "crates").glob("*/src/**/*.rs")):
         if s.startswith("///") or s.startswith("//!"):
             doc.append(s)
             continue
+        if s.startswith("#[") and doc:
+            continue
         fm = re.match(r"^\s+pub\s+([a-z_][a-z0-9_]*)\s*:", line)
         if doc and fm and struct_owner:
             names = set(NAME.findall(" ".join(doc)))

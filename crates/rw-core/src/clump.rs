@@ -30,7 +30,7 @@ pub struct GeometryList {
 pub struct Attached<T> {
     /// Stamp of the preceding Struct chunk.
     pub struct_id: LibraryId,
-    /// Index of the frame the object hangs from.
+    /// Index of the frame the object hangs from (`RpLightSetFrame`, `RwCameraSetFrame`).
     pub frame: i32,
     /// Bytes after the frame index in the preceding Struct (P-17).
     pub struct_tail: Vec<u8>,
@@ -61,7 +61,7 @@ pub struct Clump {
     pub frame_list_meta: Meta,
     /// The frames (`RwFrame` hierarchy with LTMs and dirty flags); frames read from a file
     /// have `FrameId(i)` = their index in the frame list, frame 0 is the clump's frame
-    /// (`RpClumpGetFrame`). Atomics, lights and cameras refer to frames by that index.
+    /// (`RpClumpGetFrame`, `RpClumpSetFrame`). Atomics, lights and cameras refer to frames by that index.
     pub frames: Frames,
     /// The geometry list (absent in streams before 3.4, where atomics carry their geometry).
     pub geometry_list: Option<GeometryList>,
@@ -122,9 +122,15 @@ impl Clump {
     pub fn frame_objects(&self, frame: FrameId) -> FrameObjects {
         let on = |f: i32| i64::from(f) == frame.index() as i64;
         FrameObjects {
-            atomics: (0..self.atomics.len()).filter(|&i| on(self.atomics[i].frame)).collect(),
-            lights: (0..self.lights.len()).filter(|&i| on(self.lights[i].frame)).collect(),
-            cameras: (0..self.cameras.len()).filter(|&i| on(self.cameras[i].frame)).collect(),
+            atomics: (0..self.atomics.len())
+                .filter(|&i| on(self.atomics[i].frame))
+                .collect(),
+            lights: (0..self.lights.len())
+                .filter(|&i| on(self.lights[i].frame))
+                .collect(),
+            cameras: (0..self.cameras.len())
+                .filter(|&i| on(self.cameras[i].frame))
+                .collect(),
         }
     }
 

@@ -164,7 +164,7 @@ impl<E: DictEntry> Dict<E> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DictId(usize);
 
-/// `RtDictSchema`: describes a kind of dictionary and keeps its live dictionaries and the
+/// `RtDictSchema` (`RtDictSchemaDestruct` = `Drop`): describes a kind of dictionary and keeps its live dictionaries and the
 /// current one.
 #[derive(Debug)]
 pub struct DictSchema<E> {

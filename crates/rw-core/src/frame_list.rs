@@ -39,7 +39,7 @@ impl FrameList {
         }
     }
 
-    /// `_rwFrameListStreamRead`: parents must be −1 or an earlier frame (R-FR-2).
+    /// `_rwFrameListStreamRead` (`RwFrameStreamRead` for each frame): parents must be −1 or an earlier frame (R-FR-2).
     pub fn read(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<FrameList> {
         let mut cr = ContainerReader::new(c);
         let s = cr.find_struct()?;

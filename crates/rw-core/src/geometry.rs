@@ -225,7 +225,7 @@ impl Geometry {
         self.lock_mode = 0;
     }
 
-    /// `RpGeometryAddMorphTargets`: appends `n` targets with vertices (and normals when the
+    /// `RpGeometryAddMorphTargets` / `RpGeometryAddMorphTarget`: appends `n` targets with vertices (and normals when the
     /// geometry has NORMALS), copying nothing; returns the index of the first.
     pub fn add_morph_targets(&mut self, n: usize) -> usize {
         let first = self.morph_targets.len();
@@ -316,7 +316,7 @@ impl Geometry {
         self.morph_targets.len()
     }
 
-    /// The BinMesh plugin data (`RpGeometryGetMesh`-style access).
+    /// The BinMesh plugin data; its meshes are what `RpGeometryForAllMeshes` visits.
     pub fn mesh_header(&self) -> Option<&MeshHeader> {
         self.extension.get::<MeshHeader>()
     }

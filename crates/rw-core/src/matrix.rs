@@ -758,3 +758,60 @@ mod tests {
         assert_close(rw.pos, V3d::new(0.0, 1.0, 0.0));
     }
 }
+
+/// `RwMatrixStreamRead`: a matrix chunk (0x0D, L-25) — a Struct of 52 bytes: right, up, at,
+/// pos, then the type flags.
+pub fn stream_read(c: &crate::stream::ChunkRef<'_>) -> Result<RwMatrix> {
+    let s = crate::stream::ContainerReader::new(c).find_struct()?;
+    let mut r = s.reader();
+    let m = RwMatrix {
+        right: r.v3d()?,
+        up: r.v3d()?,
+        at: r.v3d()?,
+        pos: r.v3d()?,
+        flags: r.u32()?,
+    };
+    if !r.is_empty() {
+        return Err(r.invalid(format!("{} bytes after the matrix", r.remaining())));
+    }
+    Ok(m)
+}
+
+/// `RwMatrixStreamWrite`: the matrix chunk with the given stamp (`RwMatrixStreamGetSize` =
+/// 12 + 12 + 52 bytes).
+pub fn stream_write(
+    m: &RwMatrix,
+    library_id: crate::stream::LibraryId,
+    w: &mut crate::stream::Writer,
+) {
+    let outer = w.begin(crate::stream::ids::MATRIX, library_id);
+    let inner = w.begin(crate::stream::ids::STRUCT, library_id);
+    for v in [m.right, m.up, m.at, m.pos] {
+        w.v3d(v);
+    }
+    w.u32(m.flags);
+    w.end(inner);
+    w.end(outer);
+}
+
+#[cfg(test)]
+mod stream_tests {
+    use super::*;
+
+    /// L-25: the matrix chunk holds a 52-byte Struct and reads back bit for bit.
+    #[test]
+    fn l_25_matrix_chunk() {
+        let mut m = RwMatrix::rotation(V3d::Z, 30.0).unwrap();
+        m.pos = V3d::new(1.0, -0.0, 3.5);
+        m.flags = 0x20003;
+        let mut w = crate::stream::Writer::new();
+        stream_write(&m, crate::stream::LibraryId::DEFAULT, &mut w);
+        let b = w.into_bytes();
+        assert_eq!(b.len(), 12 + 12 + 52);
+        assert_eq!(&b[0..8], &[0x0D, 0, 0, 0, 64, 0, 0, 0]);
+        let c = crate::stream::Reader::new(&b, 0).chunk().unwrap();
+        let back = stream_read(&c).unwrap();
+        assert_eq!(back, m);
+        assert_eq!(back.pos.y.to_bits(), (-0.0f32).to_bits());
+    }
+}

@@ -11,7 +11,8 @@ use crate::texture::Texture;
 use crate::txd::TexDictionary;
 
 /// `RwTexture` with its raster: what `RwTextureRead` returns. Shared with `Arc`; the strong
-/// count is RenderWare's reference count.
+/// count is RenderWare's reference count (`RwTextureAddRef` = `Arc::clone`,
+/// `RwTextureDestroy` = dropping a reference).
 #[derive(Debug, Clone)]
 pub struct LoadedTexture {
     /// `RwTextureGetName`.

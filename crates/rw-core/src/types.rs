@@ -7,7 +7,9 @@
 
 pub use glam::{Vec2, Vec3};
 
-/// `RwV3d`.
+/// `RwV3d`: glam's `Vec3`, whose operators and methods stand for `RwV3dAdd`, `RwV3dSub`,
+/// `RwV3dScale`, `RwV3dIncrementScaled`, `RwV3dDotProduct`, `RwV3dCrossProduct`,
+/// `RwV3dLength`, `RwV3dNormalize` and `RwV3dNegate`.
 pub type V3d = Vec3;
 /// `RwV2d`.
 pub type V2d = Vec2;
@@ -133,13 +135,13 @@ impl Default for SurfaceProperties {
 /// it (R-MX-5). Operations are in [`crate::matrix`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RwMatrix {
-    /// First row: the x axis.
+    /// First row: the x axis (`RwMatrixGetRight`).
     pub right: V3d,
-    /// Second row: the y axis.
+    /// Second row: the y axis (`RwMatrixGetUp`).
     pub up: V3d,
-    /// Third row: the z axis.
+    /// Third row: the z axis (`RwMatrixGetAt`).
     pub at: V3d,
-    /// Fourth row: the translation.
+    /// Fourth row: the translation (`RwMatrixGetPos`).
     pub pos: V3d,
     /// `rwMATRIXTYPENORMAL 0x1`, `rwMATRIXTYPEORTHOGONAL 0x2`, `rwMATRIXINTERNALIDENTITY 0x20000`.
     pub flags: u32,

@@ -236,7 +236,10 @@ fn world_create_round_trip() {
     use rw_core::types::BBox;
     use rw_core::world::World;
     let e = Engine::default();
-    let b = BBox { sup: V3d::splat(10.0), inf: V3d::splat(-10.0) };
+    let b = BBox {
+        sup: V3d::splat(10.0),
+        inf: V3d::splat(-10.0),
+    };
     let w = World::new(b);
     assert_eq!(w.world_sectors().len(), 1);
     assert_eq!(w.bounding_box(), b);

@@ -105,7 +105,9 @@ impl<O> KindRegistry<O> {
         Ok(())
     }
 
-    /// `Rp<Kind>SetStreamAlwaysCallBack`.
+    /// `Rp<Kind>SetStreamAlwaysCallBack` (e.g. `RpWorldSetStreamAlwaysCallBack`, which runs
+    /// after all the world's sectors, and `RpWorldSectorSetStreamAlwaysCallBack`, after each
+    /// sector).
     pub fn set_always(&mut self, id: u32, cb: AlwaysCallback<O>) -> Result<()> {
         self.def_mut(id)?.always = Some(cb);
         Ok(())

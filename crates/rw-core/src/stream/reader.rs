@@ -10,7 +10,7 @@ use super::LibraryId;
 /// Size of a chunk header (L-1).
 pub const HEADER_SIZE: usize = 12;
 
-/// A cursor over a byte slice that knows the absolute offset of its first byte, so every
+/// `RwStreamOpen(rwSTREAMMEMORY, rwSTREAMREAD)` … `RwStreamClose`: a cursor over a byte slice that knows the absolute offset of its first byte, so every
 /// error names the place in the input. Reading past the end is an error, never a panic.
 #[derive(Debug, Clone)]
 pub struct Reader<'a> {
