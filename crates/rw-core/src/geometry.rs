@@ -416,13 +416,11 @@ impl Geometry {
             for set in &self.tex_coords {
                 w.tex_coords_array(set);
             }
-            for t in &self.triangles {
-                let [v0, v1, v2] = t.vertices;
-                w.u16(v1);
-                w.u16(v0);
-                w.u16(t.material);
-                w.u16(v2);
-            }
+            w.records(&self.triangles, |t| {
+                let [v0, v1, v2] = t.vertices.map(u16::to_le_bytes);
+                let m = t.material.to_le_bytes();
+                [v1[0], v1[1], v0[0], v0[1], m[0], m[1], v2[0], v2[1]]
+            });
         }
         for t in &self.morph_targets {
             w.sphere(&t.bounding_sphere);
@@ -522,14 +520,13 @@ fn read_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Res
         }
         let at = r.offset();
         let k = r.check_count("triangles", nt.into(), 8)?;
-        let raw = r.u16x4_array(k)?;
-        triangles = raw
-            .iter()
-            .map(|q| Triangle {
-                vertices: [q[1], q[0], q[3]],
-                material: q[2],
-            })
-            .collect();
+        triangles = r.records_with(k, |a: &[u8; 8]| {
+            let q = |i: usize| u16::from_le_bytes([a[2 * i], a[2 * i + 1]]);
+            Triangle {
+                vertices: [q(1), q(0), q(3)],
+                material: q(2),
+            }
+        })?;
         if let Some(i) = triangles
             .iter()
             .position(|t| t.vertices.iter().any(|&v| i32::from(v) >= nv))

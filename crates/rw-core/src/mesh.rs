@@ -242,11 +242,7 @@ impl<O: MeshOwner> StreamCodec<O> for BinMeshCodec {
             match h.storage {
                 IndexStorage::None => {}
                 IndexStorage::U32 => w.u32_array(&m.indices),
-                IndexStorage::U16 => {
-                    for &i in &m.indices {
-                        w.u16(i as u16);
-                    }
-                }
+                IndexStorage::U16 => w.records(&m.indices, |&i| (i as u16).to_le_bytes()),
             }
         }
         Ok(true)

@@ -635,12 +635,7 @@ fn read_sector_struct(
         sector.vertices = r.v3d_array(n)?;
         if sc.format & flags::NORMALS != 0 {
             r.check_count("normals", nv.into(), 4)?;
-            let b = r.bytes(4 * n)?;
-            sector.normals = Some(
-                b.chunks_exact(4)
-                    .map(|q| [q[0], q[1], q[2], q[3]])
-                    .collect(),
-            );
+            sector.normals = Some(r.records_with(n, |q: &[u8; 4]| *q)?);
         }
         if sc.format & flags::PRELIT != 0 {
             r.check_count("prelight colours", nv.into(), 4)?;
@@ -762,9 +757,7 @@ fn write_sector(
             if !native {
                 w.v3d_array(&a.vertices);
                 if let Some(ns) = &a.normals {
-                    for q in ns {
-                        w.bytes(q);
-                    }
+                    w.records(ns, |q| *q);
                 }
                 if let Some(p) = &a.prelit {
                     w.rgba_array(p);

@@ -158,7 +158,7 @@ impl<'a> ContainerReader<'a> {
         loop {
             match self.kids.peek() {
                 Some(c) if types.contains(&c.type_id) => {
-                    self.kids.next();
+                    self.kids.consume_peeked(&c);
                     self.found += 1;
                     return Ok(c);
                 }
@@ -166,7 +166,7 @@ impl<'a> ContainerReader<'a> {
                     return Err(Error::new(c.offset, ErrorKind::MissingChunk(what)).within(what));
                 }
                 Some(c) => {
-                    self.kids.next();
+                    self.kids.consume_peeked(&c);
                     self.layout.unknown.push((self.found, Chunk::from_ref(&c)));
                 }
                 None => return self.not_found(types, what),

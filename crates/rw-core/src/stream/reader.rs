@@ -109,8 +109,12 @@ impl<'a> Reader<'a> {
 
     /// An `RwV3d`.
     pub fn v3d(&mut self) -> Result<V3d> {
-        let b = self.bytes(12)?;
-        Ok(v3d_at(b, 0))
+        let a = self.array::<12>()?;
+        Ok(V3d::new(
+            f32::from_bits(word(&a, 0)),
+            f32::from_bits(word(&a, 4)),
+            f32::from_bits(word(&a, 8)),
+        ))
     }
 
     /// An `RwSphere` (centre, radius).
@@ -140,52 +144,72 @@ impl<'a> Reader<'a> {
         Ok(count as usize)
     }
 
+    /// The bytes of `n` records of `size` bytes each (an error when they overflow or do not
+    /// fit).
+    fn records(&mut self, n: usize, size: usize) -> Result<&'a [u8]> {
+        let len = n
+            .checked_mul(size)
+            .ok_or_else(|| self.invalid("overflow"))?;
+        self.bytes(len)
+    }
+
+    /// `n` records of `N` bytes, each decoded by `f`: the hot loop of every array read. Check
+    /// the count with [`Reader::check_count`] first; this fails without allocating when the
+    /// records do not fit.
+    #[inline]
+    pub fn records_with<T, const N: usize>(
+        &mut self,
+        n: usize,
+        f: impl Fn(&[u8; N]) -> T,
+    ) -> Result<Vec<T>> {
+        let b = self.records(n, N)?;
+        Ok(decode(b, f))
+    }
+
     /// `n` vectors (`RwV3d[n]`).
     pub fn v3d_array(&mut self, n: usize) -> Result<Vec<V3d>> {
-        let b = self.bytes(n.checked_mul(12).ok_or_else(|| self.invalid("overflow"))?)?;
-        Ok(b.chunks_exact(12).map(|c| v3d_at(c, 0)).collect())
+        let b = self.records(n, 12)?;
+        Ok(decode(b, |a: &[u8; 12]| {
+            V3d::new(
+                f32::from_bits(word(a, 0)),
+                f32::from_bits(word(a, 4)),
+                f32::from_bits(word(a, 8)),
+            )
+        }))
     }
 
     /// `n` texture coordinates.
     pub fn tex_coords_array(&mut self, n: usize) -> Result<Vec<TexCoords>> {
-        let b = self.bytes(n.checked_mul(8).ok_or_else(|| self.invalid("overflow"))?)?;
-        Ok(b.chunks_exact(8)
-            .map(|c| TexCoords {
-                u: f32_at(c, 0),
-                v: f32_at(c, 4),
-            })
-            .collect())
+        let b = self.records(n, 8)?;
+        Ok(decode(b, |a: &[u8; 8]| TexCoords {
+            u: f32::from_bits(word(a, 0)),
+            v: f32::from_bits(word(a, 4)),
+        }))
     }
 
     /// `n` colours.
     pub fn rgba_array(&mut self, n: usize) -> Result<Vec<Rgba>> {
-        let b = self.bytes(n.checked_mul(4).ok_or_else(|| self.invalid("overflow"))?)?;
-        Ok(b.chunks_exact(4)
-            .map(|c| Rgba::new(c[0], c[1], c[2], c[3]))
-            .collect())
+        let b = self.records(n, 4)?;
+        Ok(decode(b, |a: &[u8; 4]| Rgba::new(a[0], a[1], a[2], a[3])))
     }
 
     /// `n` groups of four u16 (triangles).
     pub fn u16x4_array(&mut self, n: usize) -> Result<Vec<[u16; 4]>> {
-        let b = self.bytes(n.checked_mul(8).ok_or_else(|| self.invalid("overflow"))?)?;
-        Ok(b.chunks_exact(8)
-            .map(|c| {
-                [
-                    u16::from_le_bytes([c[0], c[1]]),
-                    u16::from_le_bytes([c[2], c[3]]),
-                    u16::from_le_bytes([c[4], c[5]]),
-                    u16::from_le_bytes([c[6], c[7]]),
-                ]
-            })
-            .collect())
+        let b = self.records(n, 8)?;
+        Ok(decode(b, |a: &[u8; 8]| {
+            [
+                u16::from_le_bytes([a[0], a[1]]),
+                u16::from_le_bytes([a[2], a[3]]),
+                u16::from_le_bytes([a[4], a[5]]),
+                u16::from_le_bytes([a[6], a[7]]),
+            ]
+        }))
     }
 
     /// `n` u32 words.
     pub fn u32_array(&mut self, n: usize) -> Result<Vec<u32>> {
-        let b = self.bytes(n.checked_mul(4).ok_or_else(|| self.invalid("overflow"))?)?;
-        Ok(b.chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect())
+        let b = self.records(n, 4)?;
+        Ok(decode(b, |a: &[u8; 4]| u32::from_le_bytes(*a)))
     }
 
     /// `RwStreamReadChunkHeaderInfo`: the next chunk, whose payload must fit in what is left.
@@ -236,12 +260,25 @@ impl<'a> Reader<'a> {
     }
 }
 
-fn f32_at(b: &[u8], at: usize) -> f32 {
-    f32::from_bits(u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]))
+/// The little-endian word at byte `at` of a record (`at + 4 ≤ N`, checked at compile time
+/// where `at` is a constant).
+#[inline(always)]
+fn word<const N: usize>(a: &[u8; N], at: usize) -> u32 {
+    u32::from_le_bytes([a[at], a[at + 1], a[at + 2], a[at + 3]])
 }
 
-fn v3d_at(b: &[u8], at: usize) -> V3d {
-    V3d::new(f32_at(b, at), f32_at(b, at + 4), f32_at(b, at + 8))
+/// Decodes `b`, a whole number of `N`-byte records, with `f`: the hot loop of every array
+/// read, written so that it compiles to straight loads and stores (no bounds checks, no call
+/// per element).
+#[inline(always)]
+fn decode<const N: usize, T>(b: &[u8], f: impl Fn(&[u8; N]) -> T) -> Vec<T> {
+    let mut out = Vec::with_capacity(b.len() / N);
+    out.extend(b.chunks_exact(N).map(|c| {
+        let mut a = [0u8; N];
+        a.copy_from_slice(c);
+        f(&a)
+    }));
+    out
 }
 
 /// A chunk inside the input: its header fields and a view of its payload.
@@ -325,12 +362,20 @@ impl<'a> Children<'a> {
     }
 }
 
+impl<'a> Children<'a> {
+    /// Consumes `c`, which [`Children::peek`] has just returned (saves parsing its header
+    /// again).
+    pub(crate) fn consume_peeked(&mut self, c: &ChunkRef<'a>) {
+        let _ = self.reader.skip(HEADER_SIZE + c.payload.len());
+    }
+}
+
 impl<'a> Iterator for Children<'a> {
     type Item = ChunkRef<'a>;
     fn next(&mut self) -> Option<ChunkRef<'a>> {
         let c = self.peek()?;
         // A whole chunk fits: consume it.
-        let _ = self.reader.skip(HEADER_SIZE + c.payload.len());
+        self.consume_peeked(&c);
         Some(c)
     }
 }

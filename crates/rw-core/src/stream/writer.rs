@@ -126,46 +126,56 @@ impl Writer {
         self.buf.extend_from_slice(&[c.r, c.g, c.b, c.a]);
     }
 
+    /// Appends one `N`-byte record per item, encoded by `f`: the hot loop of every array
+    /// write, sized once and filled in place.
+    #[inline]
+    pub fn records<T, const N: usize>(&mut self, items: &[T], f: impl Fn(&T) -> [u8; N]) {
+        let start = self.buf.len();
+        self.buf.resize(start + items.len() * N, 0);
+        for (dst, x) in self.buf[start..].chunks_exact_mut(N).zip(items) {
+            dst.copy_from_slice(&f(x));
+        }
+    }
+
     /// `RwV3d[n]`.
     pub fn v3d_array(&mut self, v: &[V3d]) {
-        self.buf.reserve(v.len() * 12);
-        for p in v {
-            self.v3d(*p);
-        }
+        self.records(v, |p| {
+            let mut a = [0u8; 12];
+            a[0..4].copy_from_slice(&p.x.to_bits().to_le_bytes());
+            a[4..8].copy_from_slice(&p.y.to_bits().to_le_bytes());
+            a[8..12].copy_from_slice(&p.z.to_bits().to_le_bytes());
+            a
+        });
     }
 
     /// Texture coordinates.
     pub fn tex_coords_array(&mut self, v: &[TexCoords]) {
-        self.buf.reserve(v.len() * 8);
-        for t in v {
-            self.f32(t.u);
-            self.f32(t.v);
-        }
+        self.records(v, |t| {
+            let mut a = [0u8; 8];
+            a[0..4].copy_from_slice(&t.u.to_bits().to_le_bytes());
+            a[4..8].copy_from_slice(&t.v.to_bits().to_le_bytes());
+            a
+        });
     }
 
     /// Colours.
     pub fn rgba_array(&mut self, v: &[Rgba]) {
-        self.buf.reserve(v.len() * 4);
-        for c in v {
-            self.rgba(*c);
-        }
+        self.records(v, |c| [c.r, c.g, c.b, c.a]);
     }
 
     /// Groups of four u16.
     pub fn u16x4_array(&mut self, v: &[[u16; 4]]) {
-        self.buf.reserve(v.len() * 8);
-        for q in v {
-            for x in q {
-                self.u16(*x);
+        self.records(v, |q| {
+            let mut a = [0u8; 8];
+            for (d, x) in a.chunks_exact_mut(2).zip(q) {
+                d.copy_from_slice(&x.to_le_bytes());
             }
-        }
+            a
+        });
     }
 
     /// u32 words.
     pub fn u32_array(&mut self, v: &[u32]) {
-        self.buf.reserve(v.len() * 4);
-        for x in v {
-            self.u32(*x);
-        }
+        self.records(v, |x| x.to_le_bytes());
     }
 }
