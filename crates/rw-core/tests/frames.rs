@@ -294,7 +294,14 @@ fn at_33_frustum_test_sphere() {
 
 fn corpus() -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("RWKIT_CORPUS") {
-        return Some(PathBuf::from(p));
+        let p = PathBuf::from(p);
+        // A relative path is relative to the project root (where CI runs), not to the
+        // package directory cargo runs the test in.
+        return Some(if p.is_relative() {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
+        } else {
+            p
+        });
     }
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
     if p.is_dir() {
