@@ -1,0 +1,202 @@
+//! The `rwkit` command line: `info`, `check` (AT-45) and `convert` on the built-in sample,
+//! the corpus and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn rwkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rwkit"))
+        .args(args)
+        .output()
+        .expect("rwkit runs")
+}
+
+fn corpus() -> Option<PathBuf> {
+    let p = match std::env::var_os("RWKIT_CORPUS") {
+        Some(v) if Path::new(&v).is_absolute() => PathBuf::from(v),
+        Some(v) => Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(v),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
+    };
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!(
+            "\n*** SKIPPED: RenderWare corpus not found at {} ***\n",
+            p.display()
+        );
+        None
+    }
+}
+
+fn corpus_files(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(
+                p.extension().and_then(|x| x.to_str()),
+                Some("dff" | "bsp" | "anm" | "uva" | "dma" | "txd")
+            ) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rwkit-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn info_sample_text_and_json() {
+    let o = rwkit(&["info", "--sample"]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    assert!(s.contains("clump [0x10] @0"), "{s}");
+    assert!(s.contains("8 vertices, 12 triangles"), "{s}");
+    let o = rwkit(&["info", "--sample", "--json"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["objects"][0]["kind"], "clump");
+    assert_eq!(v["objects"][0]["geometries"][0]["triangles"], 12);
+    assert_eq!(v["chunks"][0]["version"], "3.7.0.2");
+    assert_eq!(v["plugins"][0]["id"], "0x50E");
+}
+
+/// AT-17 through the CLI: the hanim1 clump's summary.
+#[test]
+fn info_json_hanim1_summary() {
+    let Some(root) = corpus() else { return };
+    let f = root.join("rwsdk37/examples/hanim1/models/clump.dff");
+    let o = rwkit(&["info", f.to_str().unwrap(), "--json"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["objects"][0];
+    assert_eq!(c["frames"], 57);
+    assert_eq!(c["atomics"], 12);
+    assert_eq!(c["geometries"].as_array().unwrap().len(), 12);
+    assert_eq!(c["vertices"], 3939);
+    assert_eq!(c["triangles"], 7100);
+    assert_eq!(c["materials"], 12);
+    let names: Vec<&str> = v["plugins"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    for p in ["hanim", "skin", "right to render", "bin mesh"] {
+        assert!(names.contains(&p), "{names:?}");
+    }
+}
+
+/// AT-45: `rwkit check` exits 0 for every corpus file (with the §6 notes), and 1 with one line
+/// naming the chunk path and offset for a truncated cube.
+#[test]
+fn at_45_check() {
+    let Some(root) = corpus() else { return };
+    for f in corpus_files(&root) {
+        let o = rwkit(&["check", f.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}: {}", f.display(), stdout(&o));
+    }
+    let o = rwkit(&["check", root.join("misc/rwbs_sample.dff").to_str().unwrap()]);
+    let s = stdout(&o);
+    assert_eq!(
+        s.matches("stray bytes after the last child").count(),
+        1,
+        "{s}"
+    );
+    let o = rwkit(&["check", root.join("gta/wuzimu.dff").to_str().unwrap()]);
+    assert!(stdout(&o).contains("1505 bytes of zero padding"));
+
+    let cube =
+        std::fs::read(root.join("rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff")).unwrap();
+    let t = tmp("cube500.dff");
+    std::fs::write(&t, &cube[..500]).unwrap();
+    let o = rwkit(&["check", t.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let s = stdout(&o);
+    assert_eq!(s.lines().count(), 1, "{s}");
+    assert!(
+        s.contains("clump/geometry list/geometry[0]/struct: 108 bytes past end at 0xAC"),
+        "{s}"
+    );
+}
+
+/// `check` never exits with anything but 0 or 1, whatever the input.
+#[test]
+fn check_bad_input_exits_1() {
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("empty.dff", vec![]),
+        (
+            "garbage.dff",
+            (0..200u32).map(|i| (i * 37 % 251) as u8).collect(),
+        ),
+        (
+            "huge.dff",
+            [0x10u32, 0xFFFF_FFF0, 0x1C02_FFFF]
+                .iter()
+                .flat_map(|w| w.to_le_bytes())
+                .collect(),
+        ),
+        ("zeros.dff", vec![0; 64]),
+    ];
+    for (name, bytes) in cases {
+        let t = tmp(name);
+        std::fs::write(&t, bytes).unwrap();
+        let o = rwkit(&["check", t.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stdout(&o));
+        assert_eq!(stdout(&o).lines().count(), 1, "{name}");
+    }
+    let o = rwkit(&["check", "/nonexistent/file.dff"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+/// `convert` reproduces corpus files, and a failing conversion leaves an existing OUT as it was.
+#[test]
+fn convert_round_trip_and_failure_keeps_output() {
+    let sample = tmp("sample.dff");
+    let o = rwkit(&["convert", "/nonexistent/in.dff", sample.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    std::fs::write(&sample, b"keep me").unwrap();
+    let bad = tmp("bad.dff");
+    std::fs::write(&bad, [0x10, 0, 0, 0, 0xFF, 0xFF, 0, 0, 0, 0, 0, 0]).unwrap();
+    let o = rwkit(&["convert", bad.to_str().unwrap(), sample.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(std::fs::read(&sample).unwrap(), b"keep me");
+    let Some(root) = corpus() else { return };
+    for rel in [
+        "gta/wuzimu.dff",
+        "rwsdk37/viewers/wrldview/models/dungeon.bsp",
+        "gta/dxtDecoding.txd",
+    ] {
+        let src = root.join(rel);
+        let out = tmp("out.bin");
+        let o = rwkit(&["convert", src.to_str().unwrap(), out.to_str().unwrap()]);
+        assert!(o.status.success(), "{rel}");
+        assert_eq!(
+            std::fs::read(&out).unwrap(),
+            std::fs::read(&src).unwrap(),
+            "{rel}"
+        );
+    }
+    let out = tmp("stripped.dff");
+    let o = rwkit(&[
+        "convert",
+        root.join("gta/wuzimu.dff").to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--strip-padding",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(std::fs::metadata(&out).unwrap().len(), 83968 - 1505);
+}
