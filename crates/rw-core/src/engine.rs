@@ -201,3 +201,31 @@ impl Engine {
         0x37002
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// R-PL-1: plugins attach before `RwEngineStart`, once per kind; global plugin data is
+    /// found by ID (`RwEngineGetPluginOffset`) and absent IDs report none.
+    #[test]
+    fn r_pl_1_registration_rules() {
+        let mut e = Engine::init();
+        assert_eq!(e.state(), EngineState::Initialized);
+        e.plugins_mut().unwrap().atomic.register(0x120).unwrap();
+        assert!(e.atomic.register(0x120).is_err(), "duplicate plugin ID");
+        assert!(e.geometry.is_registered(0x50E), "core BinMesh codec");
+        e.register_global(0x120, 7u32).unwrap();
+        assert!(e.register_global(0x120, 8u32).is_err());
+        assert_eq!(e.global::<u32>(0x120), Some(&7));
+        assert_eq!(e.global::<u32>(0x12E), None);
+        e.open().unwrap();
+        e.plugins_mut().unwrap().clump.register(0x11F).unwrap();
+        e.start().unwrap();
+        assert!(e.plugins_mut().is_err(), "no plugins after RwEngineStart");
+        assert!(e.register_global(0x130, 1u8).is_err());
+        e.stop().unwrap();
+        assert_eq!(e.state(), EngineState::Opened);
+        assert_eq!(e.version(), 0x37002);
+    }
+}
