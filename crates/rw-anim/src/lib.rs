@@ -1,0 +1,8 @@
+//! # rw-anim — RenderWare Graphics animation in Rust
+//!
+//! Part C of the User Guide Volume II: quaternions (RtQuat), slerps (RtSlerp), the animation
+//! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey) and
+//! skinning (RpSkin), on rw-core's streams and plugin registry.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
