@@ -86,8 +86,10 @@ impl Extension {
 
     /// Typed data of type `T`, if a codec decoded some.
     pub fn get<T: PluginData>(&self) -> Option<&T> {
+        // `(**d)`: the boxed value itself. `d.as_any()` would pick the blanket impl for
+        // `Box<dyn PluginData>` (a Box is `PluginData` too) and never downcast.
         self.entries.iter().find_map(|e| match &e.data {
-            ExtData::Typed(d) => d.as_any().downcast_ref::<T>(),
+            ExtData::Typed(d) => (**d).as_any().downcast_ref::<T>(),
             ExtData::Raw(_) => None,
         })
     }
@@ -95,7 +97,7 @@ impl Extension {
     /// Mutable typed data of type `T`.
     pub fn get_mut<T: PluginData>(&mut self) -> Option<&mut T> {
         self.entries.iter_mut().find_map(|e| match &mut e.data {
-            ExtData::Typed(d) => d.as_any_mut().downcast_mut::<T>(),
+            ExtData::Typed(d) => (**d).as_any_mut().downcast_mut::<T>(),
             ExtData::Raw(_) => None,
         })
     }
@@ -130,5 +132,24 @@ impl Extension {
         let before = self.entries.len();
         self.entries.retain(|e| e.plugin_id != plugin_id);
         before != self.entries.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq)]
+    struct Data(u32);
+
+    /// Typed entries downcast to their own type (not to the `Box` around them).
+    #[test]
+    fn typed_entries_downcast() {
+        let mut ext = Extension::new(LibraryId::DEFAULT);
+        ext.set(0x11F, Box::new(Data(7)));
+        assert_eq!(ext.get::<Data>(), Some(&Data(7)));
+        ext.get_mut::<Data>().unwrap().0 = 8;
+        assert_eq!(ext.get::<Data>(), Some(&Data(8)));
+        assert!(ext.get::<u32>().is_none());
     }
 }
