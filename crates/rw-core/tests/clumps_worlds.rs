@@ -153,7 +153,12 @@ fn at_32_cameras() {
 fn texture_names(w: &World) -> Vec<String> {
     w.materials
         .iter()
-        .map(|m| m.texture.as_ref().map(|t| t.name.text()).unwrap_or_default())
+        .map(|m| {
+            m.texture
+                .as_ref()
+                .map(|t| t.name.text())
+                .unwrap_or_default()
+        })
         .collect()
 }
 
@@ -293,7 +298,10 @@ fn at_38_packed_normals() {
         V3d::new(24.0, 96.0, 80.0) / 127.0,
         "(24, 96, 80) / 127"
     );
-    assert_eq!(s.prelit.as_ref().unwrap()[0], rw_core::types::Rgba::new(0x43, 0, 0, 0xFF));
+    assert_eq!(
+        s.prelit.as_ref().unwrap()[0],
+        rw_core::types::Rgba::new(0x43, 0, 0, 0xFF)
+    );
     assert_eq!(s.triangle(0), Some(([0, 1, 2], 0)));
     assert_eq!(s.triangle(1), Some(([3, 4, 2], 0)));
     for i in 0..s.vertex_count() {
@@ -537,10 +545,19 @@ fn r_wo_2_3_9_corpus_worlds() {
         planes += ps.len();
         sectors += ws.len();
         for p in &ps {
-            assert_eq!(p.left_is_world_sector != 0, matches!(p.left, Sector::Atomic(_)));
-            assert_eq!(p.right_is_world_sector != 0, matches!(p.right, Sector::Atomic(_)));
+            assert_eq!(
+                p.left_is_world_sector != 0,
+                matches!(p.left, Sector::Atomic(_))
+            );
+            assert_eq!(
+                p.right_is_world_sector != 0,
+                matches!(p.right, Sector::Atomic(_))
+            );
         }
-        assert_eq!(w.root_is_world_sector != 0, matches!(w.root, Sector::Atomic(_)));
+        assert_eq!(
+            w.root_is_world_sector != 0,
+            matches!(w.root, Sector::Atomic(_))
+        );
         let tris: usize = ws.iter().map(|s| s.triangle_count()).sum();
         let verts: usize = ws.iter().map(|s| s.vertex_count()).sum();
         assert_eq!(w.num_triangles as usize, tris, "{rel}");
@@ -549,7 +566,11 @@ fn r_wo_2_3_9_corpus_worlds() {
         assert_eq!(w.num_world_sectors as usize, ws.len(), "{rel}");
         assert_ne!(w.format & 0x4000_0000, 0, "{rel}");
         assert_eq!(w.col_sector_size, 0, "{rel}");
-        assert_eq!(bits(w.inv_world_origin.to_array()), [0x8000_0000; 3], "{rel}");
+        assert_eq!(
+            bits(w.inv_world_origin.to_array()),
+            [0x8000_0000; 3],
+            "{rel}"
+        );
     }
     assert_eq!((planes, sectors), (88, 95));
 }
@@ -610,7 +631,9 @@ fn r_wo_5_sector_boxes() {
             .collect();
         let (inf, sup) = vertex_box(&all);
         if bits(b.inf.to_array()) != bits(inf) || bits(b.sup.to_array()) != bits(sup) {
-            failures.push(format!("{rel}: world box {b:?} vs vertices {inf:?}..{sup:?}"));
+            failures.push(format!(
+                "{rel}: world box {b:?} vs vertices {inf:?}..{sup:?}"
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -641,7 +664,10 @@ fn r_wo_4_plane_values() {
             planes += 1;
             let k = (p.plane_type / 4) as usize;
             if !(p.right_value <= p.value && p.value <= p.left_value) {
-                failures.push(format!("{rel}: plane order {p:?}", p = (p.right_value, p.value, p.left_value)));
+                failures.push(format!(
+                    "{rel}: plane order {p:?}",
+                    p = (p.right_value, p.value, p.left_value)
+                ));
             }
             let lmax = boxes(&p.left)
                 .iter()
@@ -651,7 +677,8 @@ fn r_wo_4_plane_values() {
                 .iter()
                 .map(|b| b.0[k])
                 .fold(p.value, f32::min);
-            let d = (i64::from(lmax.to_bits() as i32) - i64::from(p.left_value.to_bits() as i32)).abs();
+            let d =
+                (i64::from(lmax.to_bits() as i32) - i64::from(p.left_value.to_bits() as i32)).abs();
             match d {
                 0 => left_exact += 1,
                 1 => left_ulp += 1,

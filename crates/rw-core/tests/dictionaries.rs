@@ -17,7 +17,11 @@ fn uv_dict(rel: &str) -> Option<(Vec<u8>, Dict<AnimChunk>)> {
     let root = common::corpus()?;
     let bytes = common::read(&root, rel);
     let out = RwFile::read(&bytes, &Engine::default()).unwrap_or_else(|e| panic!("{rel}: {e}"));
-    let d = out.file.uv_anim_dict().expect("a UV-animation dictionary").clone();
+    let d = out
+        .file
+        .uv_anim_dict()
+        .expect("a UV-animation dictionary")
+        .clone();
     Some((bytes, d))
 }
 
@@ -66,7 +70,10 @@ fn at_42_uv_dictionaries() {
         assert_eq!(names(&d), vec!["1 - Default", "2 - Default", "Material #0"]);
         let found = d.find_named_entry("2 - Default").expect("entry 1");
         assert!(Arc::ptr_eq(found, &d.entries[1]));
-        assert!(d.find_named_entry("2 - default").is_none(), "case sensitive");
+        assert!(
+            d.find_named_entry("2 - default").is_none(),
+            "case sensitive"
+        );
         check_entry_sizes(&bytes, &d);
     }
 }
@@ -122,15 +129,27 @@ fn at_44_dictionary_lifetime() {
     let bytes = common::read(&root, "rwsdk37/examples/uvanim/models/tunnel.uva");
     let engine = Engine::default();
     let mut schema: DictSchema<Counted> = DictSchema::new("counted UV", 0x2B, 0x1B, 0x36000);
-    assert_eq!(schema.current_dict(), None, "no current dictionary by default");
+    assert_eq!(
+        schema.current_dict(),
+        None,
+        "no current dictionary by default"
+    );
     let c = Reader::new(&bytes, 0).chunk().unwrap();
     let mut ctx = ReadCtx::new(&engine);
     let id = schema.stream_read_dict(&c, &mut ctx).unwrap();
-    assert_eq!(DESTROYED.load(Ordering::SeqCst), 0, "reading destroys nothing");
+    assert_eq!(
+        DESTROYED.load(Ordering::SeqCst),
+        0,
+        "reading destroys nothing"
+    );
     let d = schema.dict(id).unwrap();
     assert_eq!(d.entries.len(), 3);
     for e in &d.entries {
-        assert_eq!(Arc::strong_count(e), 1, "the dictionary holds the only reference");
+        assert_eq!(
+            Arc::strong_count(e),
+            1,
+            "the dictionary holds the only reference"
+        );
     }
     let mut w = Writer::new();
     d.write(&mut w);

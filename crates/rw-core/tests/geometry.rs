@@ -219,15 +219,19 @@ fn at_19_triangle_encodings() {
                 Object::Clump(c) => {
                     for (i, g) in clump_geometries(c).into_iter().enumerate() {
                         geometries += 1;
-                        let h = g.mesh_header().expect("every corpus geometry has a BinMesh");
+                        let h = g
+                            .mesh_header()
+                            .expect("every corpus geometry has a BinMesh");
                         if h.is_tristrip() {
                             strips += 1;
                         } else {
                             lists += 1;
                         }
-                        let tris = multiset(g.triangles.iter().map(|t| {
-                            (t.vertices.map(u32::from), i64::from(t.material))
-                        }));
+                        let tris = multiset(
+                            g.triangles
+                                .iter()
+                                .map(|t| (t.vertices.map(u32::from), i64::from(t.material))),
+                        );
                         if tris != mesh_multiset(h) {
                             failures.push(format!("{rel}: geometry {i}"));
                         }
@@ -249,9 +253,10 @@ fn at_19_triangle_encodings() {
                         if tris != mesh {
                             failures.push(format!("{rel}: sector {i}"));
                         }
-                        let mat_first = multiset(s.triangles_raw.iter().map(|q| {
-                            ([q[1], q[2], q[3]].map(u32::from), base + i64::from(q[0]))
-                        }));
+                        let mat_first =
+                            multiset(s.triangles_raw.iter().map(|q| {
+                                ([q[1], q[2], q[3]].map(u32::from), base + i64::from(q[0]))
+                            }));
                         if mat_first == mesh {
                             failures.push(format!("{rel}: sector {i} also matches mat-first"));
                         }
@@ -288,7 +293,10 @@ fn at_20_tex_coord_sets() {
     let engine = Engine::default();
     if let Some((_, file)) = read_file("rwsdk37/examples/matfx1/models/sphere.dff") {
         let gs = clump_of(&file).geometries();
-        let g = gs.iter().find(|g| g.format == 0x0002_00F0).expect("0x200F0");
+        let g = gs
+            .iter()
+            .find(|g| g.format == 0x0002_00F0)
+            .expect("0x200F0");
         assert_eq!(g.format & flags::TEXTURED, 0);
         assert_eq!(g.num_tex_coord_sets(), 2);
     }
@@ -314,7 +322,8 @@ fn at_20_tex_coord_sets() {
     support::put_u32(&mut bytes, gs.payload(), 0x0009_0004);
     let e = RwFile::read(&bytes, &engine).expect_err("9 texture coordinate sets");
     assert!(
-        e.path().starts_with("clump/geometry list/geometry[0]/struct"),
+        e.path()
+            .starts_with("clump/geometry list/geometry[0]/struct"),
         "{e}"
     );
 }
@@ -567,7 +576,10 @@ fn at_41_version_gates() {
     let (back, _) = read_one(&bytes, &engine, Geometry::read);
     assert_eq!(back.surface_props, Some(sp));
     assert_eq!(
-        back.materials.get(0).unwrap().effective_surface_properties(),
+        back.materials
+            .get(0)
+            .unwrap()
+            .effective_surface_properties(),
         own
     );
 

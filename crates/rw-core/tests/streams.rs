@@ -65,7 +65,10 @@ fn at_3_old_stamp_and_stray_bytes() {
     assert_eq!(f.matrix.pos.to_array(), [0.0, 0.0, 0.0]);
     assert!(f.extension.entries.is_empty());
     // GeometryList with 0 geometries; empty clump Extension.
-    let gl = clump.geometry_list.as_ref().expect("3.4 clumps have a list");
+    let gl = clump
+        .geometry_list
+        .as_ref()
+        .expect("3.4 clumps have a list");
     assert!(gl.geometries.is_empty());
     assert!(clump.extension.entries.is_empty());
     assert!(clump.extension.tail.is_empty());
@@ -181,7 +184,10 @@ fn at_5_find_chunk_skip() {
     let clump = out.file.clump().unwrap();
     assert_eq!(clump.meta.layout.unknown.len(), 1);
     let (k, c) = &clump.meta.layout.unknown[0];
-    assert_eq!(*k, 1, "kept before the second expected child (the frame list)");
+    assert_eq!(
+        *k, 1,
+        "kept before the second expected child (the frame list)"
+    );
     assert_eq!(c.type_id, 0x0253_F2FF);
     assert_eq!(c.library_id, LibraryId::DEFAULT);
     assert_eq!(c.body, Body::Leaf(payload.to_vec()));
@@ -284,7 +290,11 @@ fn at_7_fail_soft_codec() {
     assert_eq!(invalid.len(), 1, "{:?}", out.diagnostics);
     let d = invalid[0];
     let ud = support::child(&bytes, &geometry_extension(&bytes), 0x11F, 0);
-    assert_eq!(d.offset, ud.payload() as u64, "offset of the refused payload");
+    assert_eq!(
+        d.offset,
+        ud.payload() as u64,
+        "offset of the refused payload"
+    );
     let shown = d.to_string();
     assert!(
         shown.starts_with("clump/geometry list/geometry[0]/extension"),
@@ -331,7 +341,10 @@ fn at_8_always_and_rights_callbacks() {
 
     always.store(0, Ordering::SeqCst);
     rights.lock().unwrap().clear();
-    let bytes = common::read(&root, "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff");
+    let bytes = common::read(
+        &root,
+        "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff",
+    );
     read_ok(&bytes, &engine);
     assert_eq!(always.load(Ordering::SeqCst), 1);
     assert!(rights.lock().unwrap().is_empty());
@@ -342,7 +355,10 @@ fn at_8_always_and_rights_callbacks() {
 fn at_10_top_level_sequence() {
     let Some(root) = common::corpus() else { return };
     let uva = common::read(&root, "rwsdk37/examples/uvanim/models/lavawrld.uva");
-    let cube = common::read(&root, "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff");
+    let cube = common::read(
+        &root,
+        "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff",
+    );
     let mut bytes = uva.clone();
     bytes.extend_from_slice(&cube);
 
@@ -357,7 +373,10 @@ fn at_10_top_level_sequence() {
     let out = read_ok(&bytes, &engine);
     assert_eq!(out.file.objects.len(), 2);
     assert!(matches!(out.file.objects[0], Object::UvAnimDict(_)));
-    let clump = out.file.clump().expect("the clump is found after the 0x2B chunk");
+    let clump = out
+        .file
+        .clump()
+        .expect("the clump is found after the 0x2B chunk");
     assert_eq!(clump.atomics.len(), 1);
     assert_eq!(clump.geometries().len(), 1);
     assert_eq!(out.file.to_bytes(&engine).unwrap(), bytes);
@@ -386,7 +405,10 @@ fn at_45_check_level() {
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 
-    let cube = common::read(&root, "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff");
+    let cube = common::read(
+        &root,
+        "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff",
+    );
     assert_eq!(cube.len(), 956);
     let e = RwFile::read(&cube[..500], &engine).expect_err("truncated file");
     let shown = e.to_string();
