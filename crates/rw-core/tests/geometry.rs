@@ -651,4 +651,69 @@ fn at_41_version_gates() {
     let st = support::child(&again, &support::top(&again)[0], 0x01, 0);
     assert_eq!(st.size, 4, "written back as 4 bytes");
     assert_eq!(again, bytes);
+
+    pre_34_clump(&engine, sp);
+}
+
+/// R-VG-2/3 (part of AT-41's R-VG-1…6): a clump at 0x30300 has no GeometryList and its atomic
+/// carries a 12-byte Struct and the Geometry inline; that geometry (< 0x34000) has surface
+/// props, which its 16-byte material inherits.
+fn pre_34_clump(engine: &Engine, sp: SurfaceProperties) {
+    let v303 = LibraryId::pack(0x30300, 0);
+    let mut c = rw_core::sample::cube_clump().unwrap();
+    let mut g = c.geometry_list.take().unwrap().geometries.remove(0);
+    g.meta = Meta::new(v303);
+    g.surface_props = Some(sp);
+    g.materials.meta = Meta::new(v303);
+    for m in &mut g.materials.materials {
+        m.meta = Meta::new(v303);
+        m.surface_props = None;
+    }
+    c.meta = Meta::new(v303);
+    c.has_light_camera_counts = false;
+    let a = &mut c.atomics[0];
+    a.meta = Meta::new(v303);
+    a.unused = None;
+    a.inline_geometry = Some(g);
+    let bytes = bytes_of(&c, engine);
+    let top = support::top(&bytes)[0];
+    let kids: Vec<(u32, usize)> = support::children(&bytes, &top)
+        .iter()
+        .map(|h| (h.ty, h.size))
+        .collect();
+    assert_eq!(
+        kids.len(),
+        4,
+        "Struct, FrameList, Atomic, Extension: {kids:X?}"
+    );
+    assert_eq!(kids[0], (0x01, 4));
+    assert_eq!(
+        kids.iter().map(|k| k.0).collect::<Vec<_>>(),
+        vec![0x01, 0x0E, 0x14, 0x03]
+    );
+    let atomic = support::child(&bytes, &top, 0x14, 0);
+    let akids: Vec<(u32, usize)> = support::children(&bytes, &atomic)
+        .iter()
+        .map(|h| (h.ty, h.size))
+        .collect();
+    assert_eq!(akids[0], (0x01, 12));
+    assert_eq!(
+        akids.iter().map(|k| k.0).collect::<Vec<_>>(),
+        vec![0x01, 0x0F, 0x03]
+    );
+    let out = RwFile::read(&bytes, engine).unwrap();
+    let back = clump_of(&out.file);
+    assert!(back.geometry_list.is_none());
+    assert!(back.geometries().is_empty());
+    let a = &back.atomics[0];
+    assert_eq!(a.unused, None);
+    assert_eq!(a.flags, 5);
+    let g = back.atomic_geometry(0).expect("inline geometry");
+    assert_eq!(g.vertex_count(), 8);
+    assert_eq!(g.surface_props, Some(sp));
+    assert_eq!(
+        g.materials.get(0).unwrap().effective_surface_properties(),
+        sp
+    );
+    assert_eq!(out.file.to_bytes(engine).unwrap(), bytes);
 }

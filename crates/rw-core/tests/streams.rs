@@ -10,7 +10,6 @@
 mod common;
 mod support;
 
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use rw_core::error::ErrorKind;
@@ -309,45 +308,45 @@ fn at_7_fail_soft_codec() {
 #[test]
 fn at_8_always_and_rights_callbacks() {
     let Some(root) = common::corpus() else { return };
-    let always = Arc::new(AtomicUsize::new(0));
-    let rights = Arc::new(Mutex::new(Vec::<u32>::new()));
+    // Events in call order: "always" from plugin 0xFFF0, ("rights", extraData) from 0x116.
+    let events = Arc::new(Mutex::new(Vec::<(&'static str, u32)>::new()));
     let mut engine = Engine::init();
     {
         let e = engine.plugins_mut().unwrap();
         e.atomic.register(0x00FFF0).unwrap();
-        let a = Arc::clone(&always);
+        let ev = Arc::clone(&events);
         e.atomic
             .set_always(
                 0x00FFF0,
-                Arc::new(move |_| {
-                    a.fetch_add(1, Ordering::SeqCst);
-                }),
+                Arc::new(move |_| ev.lock().unwrap().push(("always", 0))),
             )
             .unwrap();
         // A stand-in for the skin plugin: rights callbacks belong to a registered plugin.
         e.atomic.register(0x116).unwrap();
-        let r = Arc::clone(&rights);
+        let ev = Arc::clone(&events);
         e.atomic
             .set_rights(
                 0x116,
-                Arc::new(move |_, extra| r.lock().unwrap().push(extra)),
+                Arc::new(move |_, extra| ev.lock().unwrap().push(("rights", extra))),
             )
             .unwrap();
     }
     let bytes = common::read(&root, "rwsdk37/examples/hanim1/models/clump.dff");
     read_ok(&bytes, &engine);
-    assert_eq!(always.load(Ordering::SeqCst), 12);
-    assert_eq!(*rights.lock().unwrap(), vec![1u32; 12]);
+    let got = std::mem::take(&mut *events.lock().unwrap());
+    let count = |name| got.iter().filter(|e| e.0 == name).count();
+    assert_eq!(count("always"), 12);
+    assert_eq!(count("rights"), 12);
+    assert!(got.iter().filter(|e| e.0 == "rights").all(|e| e.1 == 1));
+    // Per atomic, the rights callback runs after the always callbacks (R-PL-6).
+    assert_eq!(got, [("always", 0), ("rights", 1)].repeat(12));
 
-    always.store(0, Ordering::SeqCst);
-    rights.lock().unwrap().clear();
     let bytes = common::read(
         &root,
         "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff",
     );
     read_ok(&bytes, &engine);
-    assert_eq!(always.load(Ordering::SeqCst), 1);
-    assert!(rights.lock().unwrap().is_empty());
+    assert_eq!(*events.lock().unwrap(), vec![("always", 0)]);
 }
 
 /// AT-10 (R-ST-12): a UV-animation dictionary followed by a clump.
