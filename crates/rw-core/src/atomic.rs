@@ -3,7 +3,7 @@
 //! (`RpAtomicStreamRead/Write`, `RpAtomicGetFlags`, `RpAtomicGetPipeline`).
 
 use crate::engine::Engine;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::Geometry;
 use crate::plugin::registry::RightToRender;
 use crate::plugin::{Extension, HasExtension};
@@ -125,6 +125,14 @@ impl Atomic {
 
     /// `RpAtomicStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        // R-VG-3: a 12-byte Struct (no `unused` word) is followed by the inline geometry, a
+        // 16-byte one is not; the reader decides by the Struct size.
+        if self.inline_geometry.is_some() != self.unused.is_none() {
+            return Err(Error::usage(
+                "an atomic carries an inline geometry exactly when its struct has no unused \
+                 word (12-byte pre-3.4 struct)",
+            ));
+        }
         let mut c = w.container(ATOMIC, self.meta.library_id, &self.meta.layout);
         c.child(w);
         let m = w.begin(STRUCT, self.meta.struct_id);

@@ -200,6 +200,14 @@ impl Clump {
                 "a clump with a 4-byte struct (before 3.3) cannot hold lights or cameras",
             ));
         }
+        // R-VG-2: the reader looks for a geometry list iff the Struct version is 3.4 or later.
+        if self.geometry_list.is_some() != (self.meta.struct_id.version() >= 0x30400) {
+            return Err(Error::usage(format!(
+                "a clump has a geometry list exactly when its struct version is 3.4.0.0 or \
+                 later (struct stamped {:?})",
+                self.meta.struct_id
+            )));
+        }
         let num_frames = self.frame_list.frames.len();
         for (i, a) in self.atomics.iter().enumerate() {
             check_index(a.frame, num_frames, "frame", 0).within_with(|| format!("atomic[{i}]"))?;

@@ -292,6 +292,15 @@ impl Geometry {
 
     /// `RpGeometryStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        // R-VG-6: the reader takes surface props from the Struct iff its version is below
+        // 3.4, so any other combination would write a Struct that reads back differently.
+        if self.surface_props.is_some() != (self.meta.struct_id.version() < 0x34000) {
+            return Err(Error::usage(format!(
+                "geometry surface properties are streamed exactly when the struct version is \
+                 below 3.4.0.0 (struct stamped {:?})",
+                self.meta.struct_id
+            )));
+        }
         let native = self.is_native();
         let nv = self.vertex_count();
         if !native {

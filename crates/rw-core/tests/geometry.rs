@@ -595,6 +595,13 @@ fn at_41_version_gates() {
     assert_eq!(back.surface_props, None);
     assert_eq!(back.materials.get(0).unwrap().surface_props, Some(own));
     assert_eq!(back.materials.get(0).unwrap().inherited_surface_props, None);
+    // The gate decides what the writer creates: props at 0x37002, or none at 0x33002, would
+    // make a Struct the reader decodes differently, so the writer refuses both.
+    let mut g = small_geometry(v37, material_at(v37, Some(own)));
+    g.surface_props = Some(sp);
+    assert!(g.write(&engine, &mut Writer::new()).is_err());
+    let g = small_geometry(v33, material_at(v303, None));
+    assert!(g.write(&engine, &mut Writer::new()).is_err());
 
     // A 16-byte material Struct at 0x30300 on its own.
     let m = material_at(v303, None);
@@ -716,4 +723,20 @@ fn pre_34_clump(engine: &Engine, sp: SurfaceProperties) {
         sp
     );
     assert_eq!(out.file.to_bytes(engine).unwrap(), bytes);
+
+    // Models the gates cannot stream are refused rather than written unreadable: a geometry
+    // list in a 0x30300 clump, none in a 0x37002 clump, a 16-byte atomic Struct with an inline
+    // geometry, a 12-byte one without.
+    let mut bad = back.clone();
+    bad.geometry_list = rw_core::sample::cube_clump().unwrap().geometry_list;
+    assert!(bad.write(engine, &mut Writer::new()).is_err());
+    let mut bad = rw_core::sample::cube_clump().unwrap();
+    bad.geometry_list = None;
+    assert!(bad.write(engine, &mut Writer::new()).is_err());
+    let mut bad = back.clone();
+    bad.atomics[0].unused = Some(0);
+    assert!(bad.write(engine, &mut Writer::new()).is_err());
+    let mut bad = rw_core::sample::cube_clump().unwrap();
+    bad.atomics[0].unused = None;
+    assert!(bad.write(engine, &mut Writer::new()).is_err());
 }
