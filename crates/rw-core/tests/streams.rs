@@ -417,5 +417,7 @@ fn at_45_check_level() {
     );
     // L-5: the geometry Struct payload runs from 184 to 608, 108 bytes past the cut.
     assert_eq!(e.kind, ErrorKind::Truncated { needed: 108 });
-    assert!(shown.contains(&format!("0x{:X}", e.offset)), "{shown}");
+    // The offset named is that of the overrunning Struct chunk (L-5: @172 = 0xAC).
+    assert_eq!(e.offset, 172);
+    assert!(shown.ends_with("at 0xAC"), "{shown}");
 }
