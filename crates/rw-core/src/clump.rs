@@ -345,6 +345,14 @@ impl Clump {
                 "a clump with a 4-byte struct (before 3.3) cannot hold lights or cameras",
             ));
         }
+        // R-VG-2: the reader looks for a geometry list iff the Struct version is 3.4 or later.
+        if self.geometry_list.is_some() != (self.meta.struct_id.version() >= 0x30400) {
+            return Err(Error::usage(format!(
+                "a clump has a geometry list exactly when its struct version is 3.4.0.0 or \
+                 later (struct stamped {:?})",
+                self.meta.struct_id
+            )));
+        }
         let (frame_list, remap) = self.frame_list()?;
         let num_frames = frame_list.frames.len();
         let frame_index = |f: i32| -> Result<i32> {
