@@ -33,9 +33,17 @@ pub enum EngineState {
 }
 
 /// The RenderWare engine: plugin registries per object kind, global plugin data, state.
+/// The registries are read through `Deref` (`engine.geometry`); they can be changed only
+/// through [`Engine::plugins_mut`], before the engine is started (R-PL-1).
 pub struct Engine {
     state: EngineState,
     globals: Vec<(u32, Box<dyn Any + Send + Sync>)>,
+    registries: Registries,
+}
+
+/// The plugin registries of an engine, one per object kind with stream plugins.
+#[derive(Default)]
+pub struct Registries {
     /// Frame plugins (`RwFrameRegisterPlugin…`).
     pub frame: KindRegistry<FrameRecord>,
     /// Geometry plugins (`RpGeometryRegisterPlugin…`).
@@ -62,6 +70,13 @@ pub struct Engine {
     pub world_sector: KindRegistry<WorldSector>,
 }
 
+impl std::ops::Deref for Engine {
+    type Target = Registries;
+    fn deref(&self) -> &Registries {
+        &self.registries
+    }
+}
+
 impl std::fmt::Debug for Engine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Engine")
@@ -84,27 +99,19 @@ impl Engine {
     /// geometries and world sectors, right-to-render (0x1F) on atomics, materials, worlds,
     /// world sectors and cameras.
     pub fn init() -> Engine {
-        let mut e = Engine {
+        let mut registries = Registries::default();
+        registries
+            .attach_core()
+            .expect("core plugins attach to a new engine");
+        Engine {
             state: EngineState::Initialized,
             globals: Vec::new(),
-            frame: KindRegistry::default(),
-            geometry: KindRegistry::default(),
-            material: KindRegistry::default(),
-            texture: KindRegistry::default(),
-            texture_native: KindRegistry::default(),
-            tex_dictionary: KindRegistry::default(),
-            atomic: KindRegistry::default(),
-            clump: KindRegistry::default(),
-            light: KindRegistry::default(),
-            camera: KindRegistry::default(),
-            world: KindRegistry::default(),
-            world_sector: KindRegistry::default(),
-        };
-        e.attach_core()
-            .expect("core plugins attach to a new engine");
-        e
+            registries,
+        }
     }
+}
 
+impl Registries {
     fn attach_core(&mut self) -> Result<()> {
         self.geometry.register(BIN_MESH)?;
         self.geometry
@@ -129,7 +136,9 @@ impl Engine {
             .register_stream(RIGHT_TO_RENDER, Arc::new(RightToRenderCodec))?;
         Ok(())
     }
+}
 
+impl Engine {
     /// The lifecycle state.
     pub fn state(&self) -> EngineState {
         self.state
@@ -166,25 +175,30 @@ impl Engine {
 
     /// Mutable access to the registries for attaching plugins (`RpXxxPluginAttach`): an
     /// error once the engine is started (R-PL-1).
-    pub fn plugins_mut(&mut self) -> Result<&mut Engine> {
+    pub fn plugins_mut(&mut self) -> Result<&mut Registries> {
+        self.check_not_started()?;
+        Ok(&mut self.registries)
+    }
+
+    fn check_not_started(&self) -> Result<()> {
         if self.state == EngineState::Started {
             return Err(Error::usage(
                 "plugins must attach before RwEngineStart (the engine is started)",
             ));
         }
-        Ok(self)
+        Ok(())
     }
 
     /// `RwEngineRegisterPlugin`: global plugin data under `id`; a duplicate id or a started
     /// engine is an error.
     pub fn register_global<T: Any + Send + Sync>(&mut self, id: u32, data: T) -> Result<()> {
-        let e = self.plugins_mut()?;
-        if e.globals.iter().any(|(i, _)| *i == id) {
+        self.check_not_started()?;
+        if self.globals.iter().any(|(i, _)| *i == id) {
             return Err(Error::usage(format!(
                 "engine plugin 0x{id:X} is already registered"
             )));
         }
-        e.globals.push((id, Box::new(data)));
+        self.globals.push((id, Box::new(data)));
         Ok(())
     }
 
@@ -213,7 +227,10 @@ mod tests {
         let mut e = Engine::init();
         assert_eq!(e.state(), EngineState::Initialized);
         e.plugins_mut().unwrap().atomic.register(0x120).unwrap();
-        assert!(e.atomic.register(0x120).is_err(), "duplicate plugin ID");
+        assert!(
+            e.plugins_mut().unwrap().atomic.register(0x120).is_err(),
+            "duplicate"
+        );
         assert!(e.geometry.is_registered(0x50E), "core BinMesh codec");
         e.register_global(0x120, 7u32).unwrap();
         assert!(e.register_global(0x120, 8u32).is_err());
