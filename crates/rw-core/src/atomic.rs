@@ -6,7 +6,7 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::geometry::Geometry;
 use crate::plugin::registry::RightToRender;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{ATOMIC, EXTENSION, GEOMETRY, RIGHT_TO_RENDER, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::Sphere;
@@ -89,14 +89,7 @@ impl Interpolator {
     }
 }
 
-impl HasExtension for Atomic {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Atomic);
 
 impl Atomic {
     /// `RpAtomicCreate` + `RpAtomicSetFrame` + `RpAtomicSetGeometry`: flags COLLISIONTEST |
@@ -153,12 +146,7 @@ impl Atomic {
             };
             let struct_tail = ctx.struct_tail(&mut r);
             Ok(Atomic {
-                meta: Meta {
-                    library_id: c.library_id,
-                    struct_id: s.library_id,
-                    layout: Default::default(),
-                    struct_tail,
-                },
+                meta: Meta::read(c, &s, struct_tail),
                 frame,
                 geometry,
                 flags,

@@ -3,7 +3,7 @@
 
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{CAMERA, EXTENSION, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::V2d;
@@ -34,14 +34,7 @@ pub struct Camera {
     pub extension: Extension,
 }
 
-impl HasExtension for Camera {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Camera);
 
 impl Camera {
     /// `RwCameraCreate`: view window (1, 1), near 0.05, far 10, fog 5, perspective.
@@ -105,12 +98,7 @@ impl Camera {
             let projection = r.i32()?;
             let struct_tail = ctx.struct_tail(&mut r);
             Ok(Camera {
-                meta: Meta {
-                    library_id: c.library_id,
-                    struct_id: s.library_id,
-                    layout: Default::default(),
-                    struct_tail,
-                },
+                meta: Meta::read(c, &s, struct_tail),
                 view_window,
                 view_offset,
                 near,

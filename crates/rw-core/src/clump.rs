@@ -9,7 +9,7 @@ use crate::frame::{FrameId, Frames};
 use crate::frame_list::FrameList;
 use crate::geometry::Geometry;
 use crate::light::Light;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{
     ATOMIC, CAMERA, CLUMP, EXTENSION, FRAMELIST, GEOMETRY, GEOMETRY_LIST, LIGHT, STRUCT,
 };
@@ -75,14 +75,7 @@ pub struct Clump {
     pub extension: Extension,
 }
 
-impl HasExtension for Clump {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Clump);
 
 impl Clump {
     /// `RpClumpCreate`: an empty 3.7 clump.
@@ -315,12 +308,7 @@ impl Clump {
         }
         let ext = cr.find(EXTENSION, "extension")?;
         let mut clump = Clump {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail,
-            },
+            meta: Meta::read(c, &s, struct_tail),
             has_light_camera_counts: has_counts,
             frame_list_meta,
             frames,

@@ -117,12 +117,7 @@ impl<E: DictEntry> Dict<E> {
             Ok((n, ctx.struct_tail(&mut r)))
         })?;
         let mut d = Dict {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail,
-            },
+            meta: Meta::read(c, &s, struct_tail),
             chunk_type: c.type_id,
             entries: Vec::with_capacity(n),
         };

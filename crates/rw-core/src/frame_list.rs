@@ -4,7 +4,7 @@
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::frame::{FrameId, FrameRecord, Frames};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, FRAMELIST, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::RwMatrix;
@@ -12,14 +12,7 @@ use crate::types::RwMatrix;
 /// Bytes of one frame record in the frame list Struct.
 pub const FRAME_RECORD_SIZE: usize = 56;
 
-impl HasExtension for FrameRecord {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(FrameRecord);
 
 /// A frame list: the records in stream order (R-FR-9: file order is kept).
 #[derive(Debug, Clone)]

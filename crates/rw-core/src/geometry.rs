@@ -6,7 +6,7 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::material::MaterialList;
 use crate::mesh::{MeshHeader, MeshOwner};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, GEOMETRY, MATLIST, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
 use crate::types::{BBox, Rgba, RwMatrix, Sphere, SurfaceProperties, TexCoords, V3d};
@@ -148,14 +148,7 @@ pub struct Geometry {
     pub lock_mode: u32,
 }
 
-impl HasExtension for Geometry {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Geometry);
 
 impl MeshOwner for Geometry {
     fn is_native(&self) -> bool {
@@ -556,12 +549,7 @@ fn read_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Res
     }
     let struct_tail = ctx.struct_tail(&mut r);
     Ok(Geometry {
-        meta: Meta {
-            library_id: c.library_id,
-            struct_id: s.library_id,
-            layout: Default::default(),
-            struct_tail,
-        },
+        meta: Meta::read(c, s, struct_tail),
         format,
         num_triangles: nt,
         num_vertices: nv,

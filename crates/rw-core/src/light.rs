@@ -3,7 +3,7 @@
 
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, LIGHT, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::RgbaReal;
@@ -46,14 +46,7 @@ pub struct Light {
     pub extension: Extension,
 }
 
-impl HasExtension for Light {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Light);
 
 impl Light {
     /// `RpLightCreate(type)`: white, radius 0, cone angle 0, lighting atomics and world.
@@ -120,12 +113,7 @@ impl Light {
             let tf = r.u32()?;
             let struct_tail = ctx.struct_tail(&mut r);
             Ok(Light {
-                meta: Meta {
-                    library_id: c.library_id,
-                    struct_id: s.library_id,
-                    layout: Default::default(),
-                    struct_tail,
-                },
+                meta: Meta::read(c, &s, struct_tail),
                 radius,
                 color,
                 angle_word,

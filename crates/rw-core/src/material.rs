@@ -4,7 +4,7 @@
 
 use crate::engine::Engine;
 use crate::error::{Error, Result, ResultExt};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, MATERIAL, MATLIST, STRUCT, TEXTURE};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::texture::Texture;
@@ -35,14 +35,7 @@ pub struct Material {
     pub extension: Extension,
 }
 
-impl HasExtension for Material {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Material);
 
 impl Material {
     /// `RpMaterialCreate`: white, surface properties (1, 1, 1), no texture.
@@ -95,12 +88,7 @@ impl Material {
             };
             let struct_tail = ctx.struct_tail(&mut r);
             Ok(Material {
-                meta: Meta {
-                    library_id: c.library_id,
-                    struct_id: s.library_id,
-                    layout: Default::default(),
-                    struct_tail,
-                },
+                meta: Meta::read(c, &s, struct_tail),
                 flags,
                 color,
                 unused,
@@ -241,12 +229,7 @@ impl MaterialList {
             Ok((enc, ctx.struct_tail(&mut r)))
         })?;
         let mut list = MaterialList {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail,
-            },
+            meta: Meta::read(c, &s, struct_tail),
             materials: Vec::new(),
             slots: Vec::with_capacity(encoding.len()),
         };

@@ -4,7 +4,7 @@
 
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, STRING, TEXTURE};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, RwString, Writer};
 
@@ -58,14 +58,7 @@ pub struct Texture {
     pub extension: Extension,
 }
 
-impl HasExtension for Texture {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Texture);
 
 impl Texture {
     /// `RwTextureCreate` with a name: filter NEAREST, addressing WRAP/WRAP, empty mask.
@@ -162,12 +155,7 @@ impl Texture {
         }
         let ext = cr.find(EXTENSION, "extension")?;
         let mut t = Texture {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail,
-            },
+            meta: Meta::read(c, &s, struct_tail),
             filter_addressing,
             name,
             mask,

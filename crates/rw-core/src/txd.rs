@@ -4,7 +4,7 @@
 use crate::engine::Engine;
 use crate::error::{Error, Result, ResultExt};
 use crate::native::NativeTexture;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, STRUCT, TEXTURE_NATIVE, TEX_DICTIONARY};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
 
@@ -19,14 +19,7 @@ pub struct NativeTextureChunk {
     pub extension: Extension,
 }
 
-impl HasExtension for NativeTextureChunk {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(NativeTextureChunk, TexDictionary);
 
 impl NativeTextureChunk {
     /// A native texture chunk holding `native`, with no plugin data.
@@ -60,12 +53,7 @@ impl NativeTextureChunk {
             Ok(native)
         })?;
         let mut t = NativeTextureChunk {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail: Vec::new(),
-            },
+            meta: Meta::read(c, &s, Vec::new()),
             native,
             extension: Extension::default(),
         };
@@ -105,15 +93,6 @@ pub struct TexDictionary {
     pub extension: Extension,
 }
 
-impl HasExtension for TexDictionary {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
-
 impl TexDictionary {
     /// `RwTexDictionaryCreate`.
     pub fn new(device_id: u16, library_id: LibraryId) -> Self {
@@ -148,12 +127,7 @@ impl TexDictionary {
         }
         let ext = cr.find(EXTENSION, "extension")?;
         let mut d = TexDictionary {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail,
-            },
+            meta: Meta::read(c, &s, struct_tail),
             device_id,
             textures,
             extension: Extension::default(),

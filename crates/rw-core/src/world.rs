@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{flags, tex_coord_sets};
 use crate::material::MaterialList;
 use crate::mesh::{MeshHeader, MeshOwner};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{ATOMIC_SECTOR, EXTENSION, MATLIST, PLANE_SECTOR, STRUCT, WORLD};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::{BBox, Rgba, SurfaceProperties, TexCoords, V3d};
@@ -137,23 +137,7 @@ pub struct WorldSector {
     world_materials: usize,
 }
 
-impl HasExtension for World {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
-
-impl HasExtension for WorldSector {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(World, WorldSector);
 
 impl MeshOwner for WorldSector {
     fn is_native(&self) -> bool {
@@ -474,12 +458,7 @@ fn read_world_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>) -> Result<World> {
         Some(BBox { sup, inf })
     };
     Ok(World {
-        meta: Meta {
-            library_id: c.library_id,
-            struct_id: s.library_id,
-            layout: Default::default(),
-            struct_tail: Vec::new(),
-        },
+        meta: Meta::read(c, s, Vec::new()),
         root_is_world_sector,
         inv_world_origin,
         surface_props,

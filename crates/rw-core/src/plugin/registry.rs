@@ -20,6 +20,21 @@ pub trait HasExtension {
     fn extension_mut(&mut self) -> &mut Extension;
 }
 
+/// Implements [`HasExtension`] for types whose plugin data is the field `extension`.
+#[macro_export]
+macro_rules! impl_has_extension {
+    ($($t:ty),+ $(,)?) => {$(
+        impl $crate::plugin::HasExtension for $t {
+            fn extension(&self) -> &$crate::plugin::Extension {
+                &self.extension
+            }
+            fn extension_mut(&mut self) -> &mut $crate::plugin::Extension {
+                &mut self.extension
+            }
+        }
+    )+};
+}
+
 /// A plugin's stream callbacks for objects of kind `O` (`RwPluginDataChunkReadCallBack`,
 /// `…WriteCallBack`, `…GetSizeCallBack`).
 pub trait StreamCodec<O>: Send + Sync {

@@ -41,6 +41,16 @@ pub struct Meta {
 }
 
 impl Meta {
+    /// Meta of an object read from container `c` whose Struct is `s`.
+    pub fn read(c: &ChunkRef<'_>, s: &ChunkRef<'_>, struct_tail: Vec<u8>) -> Self {
+        Meta {
+            library_id: c.library_id,
+            struct_id: s.library_id,
+            layout: Layout::default(),
+            struct_tail,
+        }
+    }
+
     /// Meta for a new object: every chunk stamped `library_id`.
     pub fn new(library_id: LibraryId) -> Self {
         Meta {
