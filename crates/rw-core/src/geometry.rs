@@ -407,9 +407,7 @@ impl Geometry {
         w.i32(self.num_vertices);
         w.i32(self.morph_targets.len() as i32);
         if let Some(sp) = &self.surface_props {
-            w.f32(sp.ambient);
-            w.f32(sp.specular);
-            w.f32(sp.diffuse);
+            w.surface_props(sp);
         }
         if !native {
             if let Some(p) = &self.prelit {
@@ -499,11 +497,7 @@ fn read_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Res
         return Err(r.invalid(format!("{nmt} morph targets (at least 1)")));
     }
     let surface_props = if s.version() < 0x34000 {
-        Some(SurfaceProperties {
-            ambient: r.f32()?,
-            specular: r.f32()?,
-            diffuse: r.f32()?,
-        })
+        Some(r.surface_props()?)
     } else {
         None
     };

@@ -78,11 +78,7 @@ impl Material {
             let is_textured = r.i32()?;
             // Two legal sizes (P-17): 16 bytes before 3.4, 28 with surface properties.
             let surface_props = if r.remaining() >= 12 {
-                Some(SurfaceProperties {
-                    ambient: r.f32()?,
-                    specular: r.f32()?,
-                    diffuse: r.f32()?,
-                })
+                Some(r.surface_props()?)
             } else {
                 None
             };
@@ -127,9 +123,7 @@ impl Material {
         };
         w.i32(is_textured);
         if let Some(sp) = &self.surface_props {
-            w.f32(sp.ambient);
-            w.f32(sp.specular);
-            w.f32(sp.diffuse);
+            w.surface_props(sp);
         }
         w.bytes(&self.meta.struct_tail);
         w.end(m);

@@ -399,9 +399,7 @@ impl World {
         w.i32(self.root_is_world_sector);
         w.v3d(self.inv_world_origin);
         if let Some(sp) = &self.surface_props {
-            w.f32(sp.ambient);
-            w.f32(sp.specular);
-            w.f32(sp.diffuse);
+            w.surface_props(sp);
         }
         w.i32(self.num_triangles);
         w.i32(self.num_vertices);
@@ -435,15 +433,7 @@ fn read_world_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>) -> Result<World> {
     let old = size == WORLD_STRUCT_OLD;
     let root_is_world_sector = r.i32()?;
     let inv_world_origin = r.v3d()?;
-    let surface_props = if old {
-        Some(SurfaceProperties {
-            ambient: r.f32()?,
-            specular: r.f32()?,
-            diffuse: r.f32()?,
-        })
-    } else {
-        None
-    };
+    let surface_props = if old { Some(r.surface_props()?) } else { None };
     let num_triangles = r.i32()?;
     let num_vertices = r.i32()?;
     let num_plane_sectors = r.i32()?;

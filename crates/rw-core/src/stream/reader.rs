@@ -3,7 +3,7 @@
 //! a container with RenderWare's find-chunk semantics (R-ST-5, R-ST-6).
 
 use crate::error::{Error, ErrorKind, Result};
-use crate::types::{Rgba, Sphere, TexCoords, V3d};
+use crate::types::{Rgba, Sphere, SurfaceProperties, TexCoords, V3d};
 
 use super::LibraryId;
 
@@ -118,6 +118,15 @@ impl<'a> Reader<'a> {
         let center = self.v3d()?;
         let radius = self.f32()?;
         Ok(Sphere { center, radius })
+    }
+
+    /// `RwSurfaceProperties` (ambient, specular, diffuse).
+    pub fn surface_props(&mut self) -> Result<SurfaceProperties> {
+        Ok(SurfaceProperties {
+            ambient: self.f32()?,
+            specular: self.f32()?,
+            diffuse: self.f32()?,
+        })
     }
 
     /// An `RwRGBA`.

@@ -2,7 +2,7 @@
 //! its type and stamp, its payload written, and its size patched when it is closed
 //! (`RwStreamWriteChunkHeader`, `RwStreamWriteInt32`, `RwStreamWriteReal`).
 
-use crate::types::{Rgba, Sphere, TexCoords, V3d};
+use crate::types::{Rgba, Sphere, SurfaceProperties, TexCoords, V3d};
 
 use super::LibraryId;
 
@@ -119,6 +119,13 @@ impl Writer {
     pub fn sphere(&mut self, s: &Sphere) {
         self.v3d(s.center);
         self.f32(s.radius);
+    }
+
+    /// `RwSurfaceProperties`.
+    pub fn surface_props(&mut self, sp: &SurfaceProperties) {
+        self.f32(sp.ambient);
+        self.f32(sp.specular);
+        self.f32(sp.diffuse);
     }
 
     /// An `RwRGBA`.
