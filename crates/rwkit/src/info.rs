@@ -117,10 +117,17 @@ fn object_summary(o: &Object) -> Value {
         Object::TexDictionary(t) => json!({
             "kind": "texture dictionary",
             "device_id": t.device_id,
-            "textures": t.textures.iter().map(|n| json!({
-                "name": n.name(),
-                "platform": n.platform(),
-            })).collect::<Vec<_>>(),
+            "textures": t.textures.iter().map(|n| {
+                let d = n.native.d3d();
+                json!({
+                    "name": n.name(),
+                    "platform": n.platform(),
+                    "width": d.map(|d| d.width),
+                    "height": d.map(|d| d.height),
+                    "levels": n.native.num_levels(),
+                    "format": n.native.pixel_format().map(|f| format!("{f:?}")),
+                })
+            }).collect::<Vec<_>>(),
         }),
         Object::UvAnimDict(d) => json!({
             "kind": "uv animation dictionary",
@@ -279,6 +286,53 @@ fn summary_line(o: &Value) -> String {
             o["format"].as_str().unwrap_or(""), o["plane_sectors"], o["world_sectors"],
             o["empty_sectors"], o["vertices"], o["triangles"], o["materials"]
         ),
+        "texture dictionary" => {
+            let list: Vec<String> = o["textures"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(|t| {
+                    format!(
+                        "{} (platform {}, {}x{}, {}, {} level(s))",
+                        t["name"].as_str().unwrap_or(""),
+                        t["platform"],
+                        t["width"],
+                        t["height"],
+                        t["format"].as_str().unwrap_or("raw"),
+                        t["levels"]
+                    )
+                })
+                .collect();
+            format!(
+                "texture dictionary: device {}, {} texture(s): {}",
+                o["device_id"],
+                list.len(),
+                list.join(", ")
+            )
+        }
+        "uv animation dictionary" => {
+            let list: Vec<String> = o["entries"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(anim_line)
+                .collect();
+            format!("uv animation dictionary: {}", list.join("; "))
+        }
+        "animation" => anim_line(o),
         _ => format!("{kind}: {}", o),
     }
+}
+
+fn anim_line(a: &Value) -> String {
+    format!(
+        "animation {}scheme {}, {} keyframes, {} s",
+        a["name"]
+            .as_str()
+            .map(|n| format!("'{n}' "))
+            .unwrap_or_default(),
+        a["scheme"].as_str().unwrap_or(""),
+        a["keyframes"],
+        a["duration"]
+    )
 }
