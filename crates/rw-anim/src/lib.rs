@@ -6,3 +6,9 @@
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+
+pub mod anim;
+pub mod cmpkey;
+pub mod quat;
+pub mod slerp;
+pub mod stdkey;
