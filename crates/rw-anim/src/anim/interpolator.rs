@@ -77,6 +77,10 @@ pub struct Interpolator<F: InterpFrame> {
     anim_callback: Option<AnimCallBack<F>>,
     anim_callback_time: f32,
     loop_callback: Option<AnimCallBack<F>>,
+    /// Bumped whenever the timed / loop callback is set or cleared, so a callback that
+    /// changes its own slot while it runs keeps that change.
+    anim_callback_gen: u32,
+    loop_callback_gen: u32,
     max_key_frame_size: i32,
     current_key_frame_size: i32,
     is_sub: bool,
@@ -125,6 +129,8 @@ impl<F: InterpFrame> Interpolator<F> {
             anim_callback: None,
             anim_callback_time: -1.0,
             loop_callback: None,
+            anim_callback_gen: 0,
+            loop_callback_gen: 0,
             max_key_frame_size,
             current_key_frame_size: max_key_frame_size,
             is_sub: false,
@@ -260,6 +266,7 @@ impl<F: InterpFrame> Interpolator<F> {
     ) {
         self.anim_callback = Some(Box::new(cb));
         self.anim_callback_time = time;
+        self.anim_callback_gen = self.anim_callback_gen.wrapping_add(1);
     }
 
     /// `RtAnimInterpolatorSetAnimCallBack(interp, NULL, …)`: removes the timed callback (the
@@ -267,6 +274,7 @@ impl<F: InterpFrame> Interpolator<F> {
     pub fn clear_anim_callback(&mut self) {
         self.anim_callback = None;
         self.anim_callback_time = -1.0;
+        self.anim_callback_gen = self.anim_callback_gen.wrapping_add(1);
     }
 
     /// Whether a timed callback is set.
@@ -286,11 +294,13 @@ impl<F: InterpFrame> Interpolator<F> {
         cb: impl FnMut(&mut Interpolator<F>) -> CallbackAction + Send + 'static,
     ) {
         self.loop_callback = Some(Box::new(cb));
+        self.loop_callback_gen = self.loop_callback_gen.wrapping_add(1);
     }
 
     /// `RtAnimInterpolatorSetAnimLoopCallBack(interp, NULL, NULL)`.
     pub fn clear_anim_loop_callback(&mut self) {
         self.loop_callback = None;
+        self.loop_callback_gen = self.loop_callback_gen.wrapping_add(1);
     }
 
     /// Whether a loop callback is set.
@@ -298,19 +308,28 @@ impl<F: InterpFrame> Interpolator<F> {
         self.loop_callback.is_some()
     }
 
+    /// Runs the callbacks an update triggered: the timed one, then the loop one. A callback is
+    /// put back after its call unless it returned [`CallbackAction::Remove`] or set or cleared
+    /// its own slot while running.
     fn fire(&mut self, triggered: bool, looped: bool) {
         if triggered {
             if let Some(mut cb) = self.anim_callback.take() {
+                let gen = self.anim_callback_gen;
                 let action = cb(self);
-                if action == CallbackAction::Keep && self.anim_callback.is_none() {
-                    self.anim_callback = Some(cb);
+                if gen == self.anim_callback_gen {
+                    if action == CallbackAction::Keep {
+                        self.anim_callback = Some(cb);
+                    } else {
+                        self.anim_callback_time = -1.0;
+                    }
                 }
             }
         }
         if looped {
             if let Some(mut cb) = self.loop_callback.take() {
+                let gen = self.loop_callback_gen;
                 let action = cb(self);
-                if action == CallbackAction::Keep && self.loop_callback.is_none() {
+                if gen == self.loop_callback_gen && action == CallbackAction::Keep {
                     self.loop_callback = Some(cb);
                 }
             }
