@@ -1247,12 +1247,12 @@ fn corpus_hanim2_delta_onto_base() {
         }
         out.add_together(&b, &d).unwrap();
         assert!(all_finite(out.frames()));
-        for k in 0..n {
+        for (k, d0k) in d0.iter().enumerate() {
             // out = base + (source − source at 0): q = base ⊗ (recip(d0) ⊗ source), t = base + Δt.
             let (o, bf, sf) = (out.frames()[k], b.frames()[k], src.frames()[k]);
-            let change = d0[k].q.conjugate() / d0[k].q.length_squared() * sf.q;
+            let change = d0k.q.conjugate() / d0k.q.length_squared() * sf.q;
             assert_same_rotation(o.q, bf.q * change, 1e-4);
-            assert_v3(o.t, bf.t + (sf.t - d0[k].t), 1e-4);
+            assert_v3(o.t, bf.t + (sf.t - d0k.t), 1e-4);
             if k != 19 {
                 assert_same_rotation(o.q, bf.q, 1e-4);
             }

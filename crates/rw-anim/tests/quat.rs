@@ -78,7 +78,9 @@ fn rz(deg: f32) -> Quat {
 fn at10_rtquat_rotate() {
     let mut q = Quat::from_xyzw(9.0, 9.0, 9.0, 9.0);
     quat::rotate(&mut q, Vec3::new(0.0, 0.0, 2.0), 90.0, CombineOp::Replace).unwrap();
-    assert_quat(q, Quat::from_xyzw(0.0, 0.0, 0.707_106_8, 0.707_106_8), EPS);
+    // The spec's 0.7071068 is 1/√2.
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    assert_quat(q, Quat::from_xyzw(0.0, 0.0, h, h), EPS);
 
     let prior = Quat::from_axis_angle(Vec3::X, 30f32.to_radians());
     let r = Quat::from_axis_angle(Vec3::Z, 90f32.to_radians());
