@@ -32,7 +32,7 @@ pub const COMPRESSED_KEY_FRAME_TYPE_ID: i32 = 2;
 /// stride of streamed previous-frame offsets.
 pub const COMPRESSED_KEY_FRAME_SIZE: i32 = 24;
 
-/// Bytes of a streamed compressed keyframe.
+/// Bytes of a streamed `RtCompressedKeyFrame`.
 pub const COMPRESSED_KEY_FRAME_STREAM_SIZE: usize = 22;
 
 /// Bytes of `RtCompressedKeyFrameCustomData`.
@@ -81,19 +81,19 @@ pub fn decompress_float(v: u16) -> f32 {
 /// translation as 16-bit floats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CmpKey {
-    /// `qx`.
+    /// `RtCompressedKeyFrame` `qx`.
     pub qx: u16,
-    /// `qy`.
+    /// `RtCompressedKeyFrame` `qy`.
     pub qy: u16,
-    /// `qz`.
+    /// `RtCompressedKeyFrame` `qz`.
     pub qz: u16,
-    /// `qr` (the seed's `qw`): the real part.
+    /// `RtCompressedKeyFrame` `qr` (the seed's `qw`): the real part.
     pub qr: u16,
-    /// `tx`: normalised translation x.
+    /// `RtCompressedKeyFrame` `tx`: normalised translation x.
     pub tx: u16,
-    /// `ty`.
+    /// `RtCompressedKeyFrame` `ty`.
     pub ty: u16,
-    /// `tz`.
+    /// `RtCompressedKeyFrame` `tz`.
     pub tz: u16,
 }
 
@@ -118,14 +118,15 @@ pub type CompressedKeyFrame = KeyFrame<CmpKey>;
 /// `RtCompressedKeyFrameCustomData`: translations decode as `normalised ∘ scalar + offset`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CmpKeyCustom {
-    /// `offset`: the centre of the translations' bounding box.
+    /// `RtCompressedKeyFrameCustomData` `offset`: the centre of the translations' bounding box.
     pub offset: Vec3,
-    /// `scalar`: half the bounding box's extent per axis.
+    /// `RtCompressedKeyFrameCustomData` `scalar`: half the bounding box's extent per axis.
     pub scalar: Vec3,
 }
 
 impl CmpKeyCustom {
-    /// The normalisation of translations inside the box `[inf, sup]`: `scalar = (sup − inf)/2`,
+    /// The normalisation `RtCompressedKeyConvertFromStdKey` uses for translations inside the
+    /// box `[inf, sup]`: `scalar = (sup − inf)/2`,
     /// `offset = inf + scalar` (R-CK-3).
     pub fn from_bounds(inf: Vec3, sup: Vec3) -> CmpKeyCustom {
         let scalar = (sup - inf) / 2.0;
@@ -135,7 +136,7 @@ impl CmpKeyCustom {
         }
     }
 
-    /// The normalisation covering all `translations` (offset and scalar 0 for none).
+    /// The normalisation covering all `translations` (as `RtCompressedKeyConvertFromStdKey`) (offset and scalar 0 for none).
     pub fn covering(translations: impl IntoIterator<Item = Vec3>) -> CmpKeyCustom {
         let mut it = translations.into_iter();
         let Some(first) = it.next() else {
@@ -145,7 +146,7 @@ impl CmpKeyCustom {
         CmpKeyCustom::from_bounds(inf, sup)
     }
 
-    /// `(t − offset) / scalar` per component, 0 on an axis whose scalar is 0.
+    /// `(t − offset) / scalar` per component (`RtCompressedKeyConvertFromStdKey`), 0 on an axis whose scalar is 0.
     pub fn normalize(&self, t: Vec3) -> Vec3 {
         let f = |t: f32, o: f32, s: f32| if s == 0.0 { 0.0 } else { (t - o) / s };
         Vec3::new(
@@ -155,14 +156,15 @@ impl CmpKeyCustom {
         )
     }
 
-    /// `n ∘ scalar + offset`.
+    /// `n ∘ scalar + offset` (as `RtCompressedKeyFrameInterpolate` de-normalises).
     pub fn denormalize(&self, n: Vec3) -> Vec3 {
         n * self.scalar + self.offset
     }
 }
 
 impl CmpKey {
-    /// The compressed form of rotation `q` and normalised translation `n`.
+    /// The compressed form of rotation `q` and normalised translation `n`
+    /// (`RtCompressedKeyFrameCompressFloat` per component).
     pub fn encode(q: Quat, n: Vec3) -> CmpKey {
         CmpKey {
             qx: compress_float(q.x),
@@ -175,7 +177,7 @@ impl CmpKey {
         }
     }
 
-    /// The rotation.
+    /// The rotation (`RtCompressedKeyFrameDecompressFloat` per component).
     pub fn rotation(&self) -> Quat {
         quat::init(
             decompress_float(self.qx),
@@ -185,7 +187,7 @@ impl CmpKey {
         )
     }
 
-    /// The normalised translation.
+    /// The normalised translation (`RtCompressedKeyFrameDecompressFloat` per component).
     pub fn normalized_translation(&self) -> Vec3 {
         Vec3::new(
             decompress_float(self.tx),
@@ -194,13 +196,13 @@ impl CmpKey {
         )
     }
 
-    /// The translation, de-normalised with the animation's custom data.
+    /// The translation, decompressed (`RtCompressedKeyFrameDecompressFloat`) and de-normalised with the animation's custom data.
     pub fn translation(&self, custom: &CmpKeyCustom) -> Vec3 {
         custom.denormalize(self.normalized_translation())
     }
 }
 
-/// The compressed keyframe scheme (type 2).
+/// The compressed keyframe scheme (type 2) that `RtCompressedKeyFrameRegister` registers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct CmpKeyScheme;
 

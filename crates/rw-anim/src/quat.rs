@@ -24,7 +24,7 @@ pub fn init(x: f32, y: f32, z: f32, w: f32) -> Quat {
     Quat::from_xyzw(x, y, z, w)
 }
 
-/// A quaternion from its `imag` and `real` members (`q.imag = v; q.real = r`).
+/// An `RtQuat` from its `imag` and `real` members (`q.imag = v; q.real = r`).
 pub fn from_parts(imag: Vec3, real: f32) -> Quat {
     Quat::from_xyzw(imag.x, imag.y, imag.z, real)
 }
@@ -90,7 +90,7 @@ pub fn scale(q: Quat, s: f32) -> Quat {
     Quat::from_xyzw(q.x * s, q.y * s, q.z * s, q.w * s)
 }
 
-/// The 4D dot product `a·b` (used by the slerps and keyframe interpolation).
+/// The 4D dot product `a·b` of two `RtQuat`s (`RtQuatSetupSlerpCache`'s cosine).
 pub fn dot(a: Quat, b: Quat) -> f32 {
     a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w
 }

@@ -19,21 +19,21 @@ use rw_core::types::RwMatrix;
 
 use crate::quat;
 
-/// `cos ω` at and above which [`QuatSlerpCache::setup`] marks the cache `nearlyZeroOm` and the
+/// `cos ω` at and above which `RtQuatSetupSlerpCache` marks the cache `nearlyZeroOm` and the
 /// slerp falls back to a linear blend (spec R-SL-2 allows any value in [0.999, 0.99999]).
 pub const NEARLY_ZERO_OMEGA_COS: f32 = 0.99999;
 
 /// `RtQuatSlerpCache`: the values [`quat_slerp`] needs, computed once per pair of keys.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuatSlerpCache {
-    /// `raFrom`: the start quaternion, pre-scaled by `1/sin ω` unless `nearly_zero_om`.
+    /// `RtQuatSlerpCache` `raFrom`: the start quaternion, pre-scaled by `1/sin ω` unless `nearly_zero_om`.
     pub ra_from: Quat,
-    /// `raTo`: the end quaternion (negated when that gives the shorter arc), pre-scaled by
+    /// `RtQuatSlerpCache` `raTo`: the end quaternion (negated when that gives the shorter arc), pre-scaled by
     /// `1/sin ω` unless `nearly_zero_om`.
     pub ra_to: Quat,
-    /// `omega`: the angle between the two on the 4D sphere, in radians.
+    /// `RtQuatSlerpCache` `omega`: the angle between the two on the 4D sphere, in radians.
     pub omega: f32,
-    /// `nearlyZeroOm`: the two are so close that the slerp is a linear blend.
+    /// `RtQuatSlerpCache` `nearlyZeroOm`: the two are so close that the slerp is a linear blend.
     pub nearly_zero_om: bool,
 }
 
@@ -95,10 +95,10 @@ pub fn quat_slerp(from: Quat, to: Quat, t: f32, cache: &QuatSlerpCache) -> Quat 
 /// `RtQuatSlerpArgandCache`: log-space slerp data.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuatSlerpArgandCache {
-    /// `logTo`: `UnitLog(from⁻¹ ⊗ to')`, the log of the relative rotation along the shortest
+    /// `RtQuatSlerpArgandCache` `logTo`: `UnitLog(from⁻¹ ⊗ to')`, the log of the relative rotation along the shortest
     /// arc (`to'` = `to` or `−to`).
     pub log_to: Quat,
-    /// `logBase`: `UnitLog(from)`.
+    /// `RtQuatSlerpArgandCache` `logBase`: `UnitLog(from)`.
     pub log_base: Quat,
 }
 
@@ -148,16 +148,16 @@ pub const SLERP_REF_ALL: i32 = !0x00;
 /// `RtSlerp`: a slerp between two keyframe matrices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Slerp {
-    /// `matRefMask`: which matrices are referenced rather than copied.
+    /// `RtSlerp` `matRefMask`: which matrices are referenced rather than copied.
     pub mat_ref_mask: i32,
     start: Option<RwMatrix>,
     end: Option<RwMatrix>,
-    /// `axis`: the axis of the relative rotation from start to end (unit; zero when the two
+    /// `RtSlerp` `axis`: the axis of the relative rotation from start to end (unit; zero when the two
     /// rotations are equal), applied after the start rotation (`end = start × R`).
     pub axis: Vec3,
-    /// `angle`: the relative rotation in degrees, in [0, 180] (shortest arc).
+    /// `RtSlerp` `angle`: the relative rotation in degrees, in [0, 180] (shortest arc).
     pub angle: f32,
-    /// `useLerp`: blend the rows linearly instead of rotating.
+    /// `RtSlerp` `useLerp`: blend the rows linearly instead of rotating.
     pub use_lerp: bool,
     initialized: bool,
 }
@@ -180,12 +180,12 @@ impl Slerp {
         }
     }
 
-    /// Whether the start matrix is referenced (`matRefMask & rtSLERPREFSTARTMAT`).
+    /// Whether `RtSlerp` references the start matrix (`matRefMask & rtSLERPREFSTARTMAT`).
     pub fn references_start(&self) -> bool {
         self.mat_ref_mask & SLERP_REF_START_MAT != 0
     }
 
-    /// Whether the end matrix is referenced (`matRefMask & rtSLERPREFENDMAT`).
+    /// Whether `RtSlerp` references the end matrix (`matRefMask & rtSLERPREFENDMAT`).
     pub fn references_end(&self) -> bool {
         self.mat_ref_mask & SLERP_REF_END_MAT != 0
     }
@@ -212,12 +212,12 @@ impl Slerp {
         self.use_lerp = use_lerp;
     }
 
-    /// `startMat`, when it is copied into the slerp.
+    /// `RtSlerp` `startMat`, when it is copied into the slerp.
     pub fn start_matrix(&self) -> Option<&RwMatrix> {
         self.start.as_ref()
     }
 
-    /// `endMat`, when it is copied into the slerp.
+    /// `RtSlerp` `endMat`, when it is copied into the slerp.
     pub fn end_matrix(&self) -> Option<&RwMatrix> {
         self.end.as_ref()
     }

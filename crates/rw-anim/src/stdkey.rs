@@ -25,15 +25,15 @@ pub const STD_KEY_FRAME_TYPE_ID: i32 = 1;
 /// in 32-bit RenderWare, the stride of streamed previous-frame offsets.
 pub const STD_KEY_FRAME_SIZE: i32 = 36;
 
-/// The `1 − cos θ` below which interpolation of rotations is linear instead of spherical.
+/// The `1 − cos θ` (`RpHAnimKeyFrameInterpolate`) below which interpolation of rotations is linear instead of spherical.
 pub const SLERP_LINEAR_THRESHOLD: f32 = 0.001;
 
 /// The data of an `RpHAnimKeyFrame` after its header (`prevFrame`, `time`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StdKey {
-    /// `q`: the rotation.
+    /// `RpHAnimKeyFrame` `q`: the rotation.
     pub q: Quat,
-    /// `t`: the translation.
+    /// `RpHAnimKeyFrame` `t`: the translation.
     pub t: Vec3,
 }
 
@@ -55,9 +55,9 @@ pub type HAnimKeyFrame = KeyFrame<StdKey>;
 /// ([`Interpolator::key_frame_pair`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HAnimInterpFrame {
-    /// `q`: the rotation (not renormalised, §8-A37).
+    /// `RpHAnimInterpFrame` `q`: the rotation (not renormalised, §8-A37).
     pub q: Quat,
-    /// `t`: the translation.
+    /// `RpHAnimInterpFrame` `t`: the translation.
     pub t: Vec3,
 }
 
@@ -76,7 +76,8 @@ impl InterpFrame for HAnimInterpFrame {
     type Output = RwMatrix;
 }
 
-/// The rotation/translation blend of every HAnim callback: translations linearly, rotations
+/// The rotation/translation blend of every HAnim callback (`RpHAnimKeyFrameInterpolate`,
+/// `RpHAnimKeyFrameBlend`): translations linearly, rotations
 /// spherically along the shorter arc (the second rotation is negated when the 4D dot product
 /// is negative), linearly when `cos θ ≥ 1 − 0.001`; no renormalisation.
 pub fn blend_rotation_translation(
@@ -107,7 +108,7 @@ pub fn blend_rotation_translation(
     }
 }
 
-/// The interpolation parameter of a keyframe pair at `time`:
+/// The interpolation parameter `RpHAnimKeyFrameInterpolate` uses for a keyframe pair at `time`:
 /// `(time − t1) / (t2 − t1)`, 1 for a pair of keyframes at the same time (§8-A38).
 pub fn pair_alpha(t1: f32, t2: f32, time: f32) -> f32 {
     let d = t2 - t1;
@@ -153,7 +154,8 @@ pub fn apply(frame: &HAnimInterpFrame) -> RwMatrix {
     m
 }
 
-/// The standard HAnim keyframe scheme (type 1).
+/// The standard HAnim keyframe scheme (type 1, `rpHANIMSTDKEYFRAMETYPEID`) that
+/// `RpHAnimPluginAttach` registers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct StdKeyScheme;
 

@@ -22,11 +22,11 @@ use super::scheme::{InterpFrame, KeyFrame, KeyFrameCallbacks, PrevLinks, Scheme,
 /// `rtANIMSTREAMCURRENTVERSION`: the version word of every ANM body.
 pub const ANIM_STREAM_VERSION: i32 = 0x100;
 
-/// Bytes of the ANM body before the keyframes: version, type ID, keyframe count, flags,
-/// duration.
+/// Bytes of the ANM body before the keyframes (`RtAnimAnimationStreamWrite`'s header):
+/// version, type ID, keyframe count, flags, duration.
 pub const ANIM_HEADER_SIZE: usize = 20;
 
-/// An animation as an interpolator plays it: the keyframe headers, the interpolation of one
+/// An `RtAnimAnimation` as an `RtAnimInterpolator` plays it: the keyframe headers, the interpolation of one
 /// node's pair, and the scheme's frame callbacks. Implemented by every [`Animation<S>`]; an
 /// [`Interpolator`](super::Interpolator) holds its current animation as
 /// `Arc<dyn PlayableAnimation<F>>` (`pCurrentAnim`).
@@ -60,13 +60,13 @@ pub trait PlayableAnimation<F: InterpFrame>: Send + Sync + 'static {
 /// is shared (`Arc`), so it cannot change under an interpolator.
 pub struct Animation<S: Scheme> {
     scheme: Arc<S>,
-    /// `flags`: "for future expansion" (0 in practice); stored and streamed verbatim.
+    /// `RtAnimAnimation` `flags`: "for future expansion" (0 in practice); stored and streamed verbatim.
     pub flags: i32,
-    /// `duration`: time between the first and last keyframes, in seconds.
+    /// `RtAnimAnimation` `duration`: time between the first and last keyframes, in seconds.
     pub duration: f32,
-    /// `pFrames`: the keyframes, in the order of §17.3.3.
+    /// `RtAnimAnimation` `pFrames`: the keyframes, in the order of §17.3.3.
     pub frames: Vec<KeyFrame<S::Key>>,
-    /// `customData` (RenderWare 3.7).
+    /// `RtAnimAnimation` `customData` (RenderWare 3.7).
     pub custom: S::Custom,
     links: PrevLinks,
     trailing: Vec<u8>,
@@ -127,7 +127,7 @@ impl<S: Scheme> Animation<S> {
         )
     }
 
-    /// An animation of the given keyframes (already in the order of §17.3.3).
+    /// `RtAnimAnimationCreate` with the keyframes filled in (already in the order of §17.3.3).
     pub fn from_frames(
         scheme: Arc<S>,
         frames: Vec<KeyFrame<S::Key>>,
@@ -147,7 +147,7 @@ impl<S: Scheme> Animation<S> {
         }
     }
 
-    /// An animation built from one track of `(time, keyframe)` per node, in node order (what an
+    /// `RtAnimAnimationCreate` from one track of `(time, keyframe)` per node, in node order (what an
     /// exporter produces): sorted by [`order::sort_keyframes`]. Every track must start at time 0
     /// and end at the same time, which becomes the duration (R-KF-3); times must increase.
     pub fn from_tracks(
@@ -194,12 +194,12 @@ impl<S: Scheme> Animation<S> {
         Ok(Self::from_frames(scheme, frames, flags, duration))
     }
 
-    /// The scheme (`interpInfo`).
+    /// The scheme (`RtAnimAnimation` `interpInfo`).
     pub fn scheme(&self) -> &Arc<S> {
         &self.scheme
     }
 
-    /// The scheme's ID and sizes.
+    /// The scheme's ID and sizes (`RtAnimGetInterpolatorInfo` of the animation's type).
     pub fn info(&self) -> SchemeInfo {
         self.scheme.info()
     }
@@ -209,7 +209,7 @@ impl<S: Scheme> Animation<S> {
         self.scheme.info().type_id
     }
 
-    /// `numFrames`.
+    /// `RtAnimAnimation` `numFrames`.
     pub fn num_frames(&self) -> usize {
         self.frames.len()
     }
@@ -219,34 +219,35 @@ impl<S: Scheme> Animation<S> {
         derive_num_nodes(&self.frames)
     }
 
-    /// Checks the keyframe layout for `num_nodes` nodes ([`validate_keyframes`]).
+    /// Checks the keyframe layout for `num_nodes` nodes ([`validate_keyframes`]), as
+    /// `RtAnimInterpolatorSetCurrentAnim` does.
     pub fn validate(&self, num_nodes: usize) -> Result<()> {
         validate_keyframes(&self.frames, num_nodes, self.duration)
     }
 
-    /// The chunk stamp written with the animation (read from the stream, or 3.7.0.2).
+    /// The chunk stamp `RtAnimAnimationStreamWrite` writes (read from the stream, or 3.7.0.2).
     pub fn library_id(&self) -> LibraryId {
         self.library_id
     }
 
-    /// Sets the chunk stamp.
+    /// Sets the chunk stamp `RtAnimAnimationStreamWrite` writes.
     pub fn set_library_id(&mut self, id: LibraryId) {
         self.library_id = id;
     }
 
-    /// The previous-frame values kept from the stream for keyframes without a link.
+    /// The `prevFrame` values `RtAnimAnimationStreamRead` kept for keyframes without a link.
     pub fn prev_links(&self) -> &PrevLinks {
         &self.links
     }
 
-    /// Forgets the kept previous-frame values (call after reordering keyframes; unlinked
+    /// Forgets the kept `prevFrame` stream values (call after reordering keyframes; unlinked
     /// keyframes are then written as `−keyFrameSize`).
     pub fn clear_prev_links(&mut self) {
         self.links.clear();
     }
 
-    /// Bytes after the scheme data in the chunk that was read (kept for a byte-identical
-    /// rewrite).
+    /// Bytes after the scheme data in the chunk `RtAnimAnimationStreamRead` read (kept for a
+    /// byte-identical rewrite).
     pub fn trailing_bytes(&self) -> &[u8] {
         &self.trailing
     }
@@ -336,7 +337,7 @@ impl<S: Scheme> Animation<S> {
         read_body(scheme, c).within("anim animation")
     }
 
-    /// The animation as a type-erased [`AnyAnimation`].
+    /// The animation as a type-erased [`AnyAnimation`] (an `RtAnimAnimation` of any scheme).
     pub fn into_any(self) -> AnyAnimation {
         AnyAnimation(Box::new(self))
     }
@@ -567,17 +568,17 @@ impl AnyAnimation {
         self.0.info().type_id
     }
 
-    /// `flags`.
+    /// `RtAnimAnimation` `flags`.
     pub fn flags(&self) -> i32 {
         self.0.flags()
     }
 
-    /// `duration`.
+    /// `RtAnimAnimation` `duration`.
     pub fn duration(&self) -> f32 {
         self.0.duration()
     }
 
-    /// `numFrames`.
+    /// `RtAnimAnimation` `numFrames`.
     pub fn num_frames(&self) -> usize {
         self.0.num_frames()
     }
@@ -587,7 +588,8 @@ impl AnyAnimation {
         self.0.num_nodes()
     }
 
-    /// Checks the keyframe layout for `num_nodes` nodes.
+    /// Checks the keyframe layout for `num_nodes` nodes, as `RtAnimInterpolatorSetCurrentAnim`
+    /// does.
     pub fn validate(&self, num_nodes: usize) -> Result<()> {
         self.0.validate(num_nodes)
     }
@@ -620,27 +622,27 @@ impl AnyAnimation {
         Ok(())
     }
 
-    /// The typed animation, if the scheme is `S`.
+    /// The typed `RtAnimAnimation`, if the scheme is `S`.
     pub fn downcast_ref<S: Scheme>(&self) -> Option<&Animation<S>> {
         self.0.as_any().downcast_ref()
     }
 
-    /// The typed animation, mutably, if the scheme is `S`.
+    /// The typed `RtAnimAnimation`, mutably, if the scheme is `S`.
     pub fn downcast_mut<S: Scheme>(&mut self) -> Option<&mut Animation<S>> {
         self.0.as_any_mut().downcast_mut()
     }
 
-    /// Whether the animation's scheme is `S`.
+    /// Whether the animation's scheme (`RtAnimAnimationGetTypeID`) is `S`.
     pub fn is<S: Scheme>(&self) -> bool {
         self.0.as_any().is::<Animation<S>>()
     }
 
-    /// Whether the animation plays on interpolators of frame type `F`.
+    /// Whether the animation plays on `RtAnimInterpolator`s of frame type `F`.
     pub fn plays_as<F: InterpFrame>(&self) -> bool {
         self.0.frame_type() == TypeId::of::<F>()
     }
 
-    /// The typed animation; `None` (and the animation dropped) if the scheme is not `S` —
+    /// The typed `RtAnimAnimation`; `None` (and the animation dropped) if the scheme is not `S` —
     /// check with [`AnyAnimation::is`] first to keep it.
     pub fn downcast<S: Scheme>(self) -> Option<Animation<S>> {
         self.0
@@ -650,7 +652,7 @@ impl AnyAnimation {
             .map(|a| *a)
     }
 
-    /// The animation ready to be set on an interpolator of frame type `F`; `None` (and the
+    /// The animation ready for `RtAnimInterpolatorSetCurrentAnim` on frame type `F`; `None` (and the
     /// animation dropped) if its scheme produces another frame type — check with
     /// [`AnyAnimation::plays_as`] first to keep it.
     pub fn into_playable<F: InterpFrame>(self) -> Option<Arc<dyn PlayableAnimation<F>>> {

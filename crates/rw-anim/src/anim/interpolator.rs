@@ -36,7 +36,8 @@ pub enum CallbackAction {
 /// whatever the closure captures.
 pub type AnimCallBack<F> = Box<dyn FnMut(&mut Interpolator<F>) -> CallbackAction + Send>;
 
-/// An input of a node-wise operation: the output interpolator itself, or another one.
+/// An input of a node-wise operation (`RtAnimInterpolatorBlend` and friends): the output
+/// interpolator itself, or another one.
 pub enum Operand<'a, F: InterpFrame> {
     /// The interpolator the result is written to (its state before the operation).
     Out,
@@ -166,38 +167,38 @@ impl<F: InterpFrame> Interpolator<F> {
         Ok(sub)
     }
 
-    /// `numNodes`.
+    /// `RtAnimInterpolator` `numNodes`.
     pub fn num_nodes(&self) -> usize {
         self.state.pairs.len()
     }
 
-    /// `currentTime`.
+    /// `RtAnimInterpolator` `currentTime`.
     pub fn current_time(&self) -> f32 {
         self.state.current_time
     }
 
-    /// `pNextFrame`: the index of the next keyframe to consume (`None` after a backwards step,
+    /// `RtAnimInterpolator` `pNextFrame`: the index of the next keyframe to consume (`None` after a backwards step,
     /// until the next forward step resynchronises).
     pub fn next_frame(&self) -> Option<usize> {
         self.state.next
     }
 
-    /// `maxKeyFrameSize`.
+    /// `RtAnimInterpolator` `maxKeyFrameSize`.
     pub fn max_key_frame_size(&self) -> i32 {
         self.max_key_frame_size
     }
 
-    /// `currentKeyFrameSize`.
+    /// `RtAnimInterpolator` `currentKeyFrameSize`.
     pub fn current_key_frame_size(&self) -> i32 {
         self.current_key_frame_size
     }
 
-    /// `isSubInterpolator`.
+    /// `RtAnimInterpolator` `isSubInterpolator`.
     pub fn is_sub_interpolator(&self) -> bool {
         self.is_sub
     }
 
-    /// `offsetInParent`: the parent node of this sub-interpolator's node 0 (0 for a main one).
+    /// `RtAnimInterpolator` `offsetInParent`: the parent node of this sub-interpolator's node 0 (0 for a main one).
     pub fn offset_in_parent(&self) -> usize {
         self.offset_in_parent
     }
@@ -207,7 +208,8 @@ impl<F: InterpFrame> Interpolator<F> {
         self.anim.as_ref()
     }
 
-    /// The installed frame callbacks (`keyFrameApplyCB`, `keyFrameBlendCB`, `keyFrameAddCB`).
+    /// The installed frame callbacks (`RtAnimInterpolator` `keyFrameApplyCB`,
+    /// `keyFrameBlendCB`, `keyFrameAddCB`).
     pub fn key_frame_callbacks(&self) -> Option<&Arc<dyn KeyFrameCallbacks<F>>> {
         self.callbacks.as_ref()
     }
@@ -277,12 +279,12 @@ impl<F: InterpFrame> Interpolator<F> {
         self.anim_callback_gen = self.anim_callback_gen.wrapping_add(1);
     }
 
-    /// Whether a timed callback is set.
+    /// Whether a timed callback is set (`RtAnimInterpolator` `pAnimCallBack`).
     pub fn has_anim_callback(&self) -> bool {
         self.anim_callback.is_some()
     }
 
-    /// `animCallBackTime` (−1 when none was set).
+    /// `RtAnimInterpolator` `animCallBackTime` (−1 when none was set).
     pub fn anim_callback_time(&self) -> f32 {
         self.anim_callback_time
     }
@@ -303,7 +305,7 @@ impl<F: InterpFrame> Interpolator<F> {
         self.loop_callback_gen = self.loop_callback_gen.wrapping_add(1);
     }
 
-    /// Whether a loop callback is set.
+    /// Whether a loop callback is set (`RtAnimInterpolator` `pAnimLoopCallBack`).
     pub fn has_anim_loop_callback(&self) -> bool {
         self.loop_callback.is_some()
     }
@@ -415,12 +417,12 @@ impl<F: InterpFrame> Interpolator<F> {
         self.state.frames.get_mut(node)
     }
 
-    /// All interpolated frames, in node order.
+    /// All interpolated frames, in node order (`rtANIMGETINTERPFRAME` for every node).
     pub fn frames(&self) -> &[F] {
         &self.state.frames
     }
 
-    /// All interpolated frames, mutably.
+    /// All interpolated frames, mutably (`rtANIMGETINTERPFRAME` for every node).
     pub fn frames_mut(&mut self) -> &mut [F] {
         &mut self.state.frames
     }

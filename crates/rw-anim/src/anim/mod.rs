@@ -30,6 +30,7 @@
 
 mod animation;
 mod interpolator;
+/// Keyframe ordering of `RtAnimAnimation`s (§17.3.3).
 pub mod order;
 mod play;
 mod registry;
@@ -44,3 +45,17 @@ pub use registry::{AnimRegistry, ANIM_TOOLKIT_ID, MAX_SCHEMES};
 pub use scheme::{
     InterpFrame, KeyFrame, KeyFrameCallbacks, PrevLinks, Scheme, SchemeInfo, StreamedKeyFrames,
 };
+
+#[cfg(test)]
+mod thread_safety {
+    fn send<T: Send>() {}
+    fn send_sync<T: Send + Sync>() {}
+
+    #[test]
+    fn animation_types_cross_threads() {
+        send::<crate::anim::Interpolator<crate::stdkey::HAnimInterpFrame>>();
+        send_sync::<crate::anim::AnimRegistry>();
+        send_sync::<crate::anim::AnyAnimation>();
+        send_sync::<crate::anim::Animation<crate::cmpkey::CmpKeyScheme>>();
+    }
+}

@@ -13,14 +13,14 @@ use rw_core::error::{Error, Result};
 
 use super::scheme::KeyFrame;
 
-/// A keyframe tagged with its node, for building an animation from unordered keyframes.
+/// A keyframe tagged with its node, for building an `RtAnimAnimation` from unordered keyframes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NodeKey<K> {
-    /// Node index (the position in the interpolator; the array order is the node order).
+    /// Node index (`RtAnimInterpolator` node; the position in the interpolator; the array order is the node order).
     pub node: u32,
-    /// Time in seconds.
+    /// `RtAnimKeyFrameHeader` `time`, in seconds.
     pub time: f32,
-    /// The scheme's keyframe data.
+    /// The scheme's keyframe data (after the `RtAnimKeyFrameHeader`).
     pub data: K,
 }
 
@@ -28,7 +28,7 @@ fn invalid(msg: String) -> Error {
     Error::invalid(0, msg)
 }
 
-/// The "Keyframe Sorting" of §17.3.3: orders keyframes by (1) the time of the node's previous
+/// The "Keyframe Sorting" of §17.3.3 (what exporters do before `RtAnimAnimationStreamWrite`): orders keyframes by (1) the time of the node's previous
 /// keyframe and (2) the node index, with each node's first keyframe first (by node), and links
 /// every keyframe to the previous one of its node. A node's keyframes are taken in time order.
 ///
@@ -121,7 +121,7 @@ pub fn derive_num_nodes<K>(frames: &[KeyFrame<K>]) -> Option<usize> {
     frames.iter().position(|k| k.prev == Some(0))
 }
 
-/// Checks that keyframes can be played by an interpolator of `num_nodes` nodes: at least `2N`
+/// Checks that keyframes can be played by an `RtAnimInterpolator` of `num_nodes` nodes: at least `2N`
 /// keyframes; the first `N` without a previous keyframe; keyframe `N+n` linked to `n`; every
 /// later keyframe linked to an earlier non-initial keyframe that no other keyframe follows
 /// (so each node is one chain); finite times, each no earlier than its previous keyframe's;
@@ -185,7 +185,7 @@ pub fn validate_keyframes<K>(
     Ok(())
 }
 
-/// The node of every keyframe of a validly laid-out animation of `num_nodes` nodes (keyframe
+/// The node of every keyframe of a validly laid-out `RtAnimAnimation` of `num_nodes` nodes (keyframe
 /// `i < N` belongs to node `i`, later ones to their previous keyframe's node); `None` for
 /// keyframes whose chain is broken.
 pub fn key_nodes<K>(frames: &[KeyFrame<K>], num_nodes: usize) -> Vec<Option<u32>> {

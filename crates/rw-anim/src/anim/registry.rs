@@ -16,7 +16,7 @@ use rw_core::stream::{ChunkRef, Reader};
 use super::animation::{peek_type_id, with_anim_chunk_ref, Animation, AnyAnimation};
 use super::scheme::{InterpFrame, KeyFrameCallbacks, Scheme, SchemeInfo};
 
-/// The most schemes a registry holds, as in RenderWare 3.7.
+/// The most schemes `RtAnimRegisterInterpolationScheme` accepts, as in RenderWare 3.7.
 pub const MAX_SCHEMES: usize = 16;
 
 /// `rwID_ANIMTOOLKIT`: RtAnim's engine plugin ID.
@@ -105,12 +105,12 @@ impl AnimRegistry {
         self.entry(type_id).map(|s| s.info())
     }
 
-    /// The registered schemes' IDs and sizes, in registration order.
+    /// The registered schemes' `RtAnimInterpolatorInfo`s, in registration order.
     pub fn schemes(&self) -> impl Iterator<Item = SchemeInfo> + '_ {
         self.schemes.iter().map(|s| s.info())
     }
 
-    /// The scheme registered under `type_id`, if it is an `S`.
+    /// The scheme registered under `type_id` (`RtAnimGetInterpolatorInfo`), if it is an `S`.
     pub fn scheme<S: Scheme>(&self, type_id: i32) -> Option<Arc<S>> {
         self.entry(type_id)?
             .scheme()
@@ -160,7 +160,7 @@ impl AnimRegistry {
         s.read(c)
     }
 
-    /// Reads an animation from a core [`AnimChunk`] (e.g. an entry of a UV animation
+    /// `RtAnimAnimationStreamRead` of a core [`AnimChunk`] (e.g. an entry of a UV animation
     /// dictionary). Offsets in errors are relative to the chunk.
     pub fn from_anim_chunk(&self, chunk: &AnimChunk) -> Result<AnyAnimation> {
         with_anim_chunk_ref(chunk, |c| self.stream_read(c))

@@ -28,40 +28,40 @@ pub trait InterpFrame: Clone + Default + Debug + PartialEq + Send + Sync + 'stat
 /// in-memory layout does not depend on them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SchemeInfo {
-    /// `typeID`: unique per scheme (`MAKECHUNKID(vendorID, id)`; 1..255 belong to RenderWare:
+    /// `RtAnimInterpolatorInfo` `typeID`: unique per scheme (`MAKECHUNKID(vendorID, id)`; 1..255 belong to RenderWare:
     /// 1 standard HAnim keys, 2 compressed keys).
     pub type_id: i32,
-    /// `animKeyFrameSize` (the seed's `keyFrameSize`): bytes per keyframe of an animation, the
+    /// `RtAnimInterpolatorInfo` `animKeyFrameSize` (the seed's `keyFrameSize`): bytes per keyframe of an animation, the
     /// stride of streamed previous-frame offsets.
     pub anim_key_frame_size: i32,
-    /// `interpKeyFrameSize`: bytes per interpolated frame; it must not exceed an interpolator's
+    /// `RtAnimInterpolatorInfo` `interpKeyFrameSize`: bytes per interpolated frame; it must not exceed an interpolator's
     /// `maxKeyFrameSize` for the scheme to play on it (§8-A14).
     pub interp_key_frame_size: i32,
-    /// `customDataSize`: bytes of per-animation custom data.
+    /// `RtAnimInterpolatorInfo` `customDataSize`: bytes of per-animation custom data.
     pub custom_data_size: i32,
 }
 
 /// `RtAnimKeyFrameHeader` + scheme data: one keyframe of an animation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct KeyFrame<K> {
-    /// `prevFrame`: the index of the previous keyframe of the same node in the animation's
+    /// `RtAnimKeyFrameHeader` `prevFrame`: the index of the previous keyframe of the same node in the animation's
     /// keyframe array, `None` for a node's first keyframe. Streams store it as a byte offset
     /// (index × keyframe size).
     pub prev: Option<u32>,
-    /// `time`: when the keyframe occurs, in seconds.
+    /// `RtAnimKeyFrameHeader` `time`: when the keyframe occurs, in seconds.
     pub time: f32,
-    /// The scheme's keyframe data.
+    /// The scheme's keyframe data (after the `RtAnimKeyFrameHeader`).
     pub data: K,
 }
 
 impl<K> KeyFrame<K> {
-    /// A keyframe.
+    /// An `RtAnimKeyFrameHeader` with its data.
     pub fn new(prev: Option<u32>, time: f32, data: K) -> Self {
         KeyFrame { prev, time, data }
     }
 }
 
-/// The streamed previous-frame links of an animation (spec §4.2): linked keyframes store
+/// The streamed `prevFrame` links of an `RtAnimAnimation` (spec §4.2): linked keyframes store
 /// `index × keyframe size`; a node's first keyframe has no previous keyframe, and RenderWare
 /// writes junk there (`0 − (RwInt32)pFrames`). The junk read from a stream is kept per keyframe
 /// so a rewrite is byte-identical; new keyframes without a link are written as `−size` (never 0,
@@ -73,7 +73,8 @@ pub struct PrevLinks {
 }
 
 impl PrevLinks {
-    /// Links for keyframes of `stride` bytes, with no stored junk.
+    /// Links for keyframes of `stride` bytes (`RtAnimInterpolatorInfo` `animKeyFrameSize`), with
+    /// no stored junk.
     pub fn new(stride: i32) -> PrevLinks {
         PrevLinks {
             stride: stride.max(1),
@@ -81,12 +82,12 @@ impl PrevLinks {
         }
     }
 
-    /// The keyframe size the offsets are multiples of.
+    /// The keyframe size the offsets are multiples of (`animKeyFrameSize`).
     pub fn stride(&self) -> i32 {
         self.stride
     }
 
-    /// Decodes the stored offset of keyframe `index`: a link when the offset is a multiple of
+    /// Decodes the stored `prevFrame` offset of keyframe `index` (`keyFrameStreamReadCB`): a link when the offset is a multiple of
     /// the stride naming an earlier keyframe, else no link (the raw value is kept for writing).
     pub fn decode(&mut self, index: usize, raw: i32) -> Option<u32> {
         if raw >= 0 && raw % self.stride == 0 {
@@ -103,7 +104,8 @@ impl PrevLinks {
         None
     }
 
-    /// The offset to write for keyframe `index` with link `prev`.
+    /// The `prevFrame` offset `keyFrameStreamWriteCB` writes for keyframe `index` with link
+    /// `prev`.
     pub fn encode(&self, index: usize, prev: Option<u32>) -> i32 {
         match prev {
             Some(p) => (i64::from(p) * i64::from(self.stride)) as i32,
@@ -115,18 +117,19 @@ impl PrevLinks {
         }
     }
 
-    /// The raw values kept for keyframes without a link, as (keyframe index, value).
+    /// The raw `prevFrame` values kept for keyframes without a link, as (keyframe index, value).
     pub fn unlinked(&self) -> &[(u32, i32)] {
         &self.unlinked
     }
 
-    /// Forgets the kept raw values (after the keyframes were reordered).
+    /// Forgets the kept raw `prevFrame` values (after the keyframes were reordered).
     pub fn clear(&mut self) {
         self.unlinked.clear();
     }
 }
 
-/// What [`Scheme::stream_read`] returns: the keyframes and the custom data.
+/// What [`Scheme::stream_read`] (`keyFrameStreamReadCB`) returns: the keyframes and the custom
+/// data.
 pub type StreamedKeyFrames<S> = (Vec<KeyFrame<<S as Scheme>::Key>>, <S as Scheme>::Custom);
 
 /// An interpolation scheme: the callbacks of `RtAnimInterpolatorInfo`.
@@ -218,11 +221,11 @@ pub trait Scheme: Send + Sync + 'static {
 pub trait KeyFrameCallbacks<F: InterpFrame>: Send + Sync {
     /// The scheme's ID and sizes.
     fn scheme_info(&self) -> SchemeInfo;
-    /// `keyFrameApplyCB`.
+    /// `keyFrameApplyCB` (`RtAnimKeyFrameApply`).
     fn apply_frame(&self, frame: &F) -> F::Output;
-    /// `keyFrameBlendCB`.
+    /// `keyFrameBlendCB` (`RtAnimKeyFrameBlend`).
     fn blend_frames(&self, in1: &F, in2: &F, alpha: f32) -> F;
-    /// `keyFrameAddCB`.
+    /// `keyFrameAddCB` (`RtAnimKeyFrameAddTogether`).
     fn add_frames(&self, in1: &F, in2: &F) -> F;
 }
 
