@@ -569,6 +569,25 @@ fn at25_callback_order() {
     assert_eq!(*log.lock().unwrap(), vec!["timed", "loop"]);
 }
 
+/// §8-A19: RenderWare's backwards wrap plays forward with AddAnimTime, whose trigger test
+/// fires the timed callback a second time; here it fires once per call.
+#[test]
+fn a19_sub_wrap_fires_timed_callback_once() {
+    let anim = seed_arc();
+    let mut i = playing(&anim);
+    i.add_anim_time(0.5).unwrap();
+    let calls = Arc::new(Mutex::new(0));
+    let c2 = calls.clone();
+    i.set_anim_callback(0.25, move |_| {
+        *c2.lock().unwrap() += 1;
+        CallbackAction::Keep
+    });
+    // Crosses 0.25 going back (Sub's test) and again going forward from 0 (Add's test).
+    i.sub_anim_time(1.0).unwrap();
+    assert_eq!(i.current_time(), 3.5);
+    assert_eq!(*calls.lock().unwrap(), 1);
+}
+
 /// §7-26 / R-KF-8: playing backwards, resynchronising forwards, wrapping below 0.
 #[test]
 fn at26_backwards() {

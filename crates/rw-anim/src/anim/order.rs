@@ -140,7 +140,7 @@ pub fn validate_keyframes<K>(
             "animation duration {duration} is not a finite time greater than 0"
         )));
     }
-    if frames.len() < 2 * n {
+    if frames.len() < n.saturating_mul(2) {
         return Err(invalid(format!(
             "{} keyframes cannot hold a first and a last keyframe for {n} nodes",
             frames.len()
@@ -156,7 +156,7 @@ pub fn validate_keyframes<K>(
         }
         let expected_ok = if i < n {
             k.prev.is_none()
-        } else if i < 2 * n {
+        } else if i < n.saturating_mul(2) {
             k.prev == Some((i - n) as u32)
         } else {
             matches!(k.prev, Some(p) if (p as usize) >= n && (p as usize) < i)
