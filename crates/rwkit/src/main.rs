@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod anim;
 mod check;
 mod convert;
 mod info;
@@ -38,6 +39,11 @@ enum Command {
         /// The file to check.
         file: PathBuf,
     },
+    /// Inspect and transform `.anm` animations (RtAnim).
+    Anim {
+        #[command(subcommand)]
+        command: anim::AnimCommand,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -55,6 +61,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info { file, sample, json } => info::run(file.as_deref(), sample, json),
         Command::Check { file } => return check::run(&file),
+        Command::Anim { command } => anim::run(command),
         Command::Convert {
             input,
             output,

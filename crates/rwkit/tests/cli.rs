@@ -200,3 +200,89 @@ fn convert_round_trip_and_failure_keeps_output() {
     assert!(o.status.success());
     assert_eq!(std::fs::metadata(&out).unwrap().len(), 83968 - 1505);
 }
+
+/// `rwkit anim info`, `compress` and `delta` on the hanim examples: the counts are the file
+/// header's; compressing `uncompressed.anm` gives RenderWare's `compressed.anm` except for the
+/// junk previous-frame words of the 56 initial keyframes.
+#[test]
+fn anim_info_compress_delta() {
+    let Some(root) = corpus() else { return };
+    let unc = root.join("rwsdk37/examples/hanim4/models/uncompressed.anm");
+    let bytes = std::fs::read(&unc).unwrap();
+    let word = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+    let o = rwkit(&["anim", "info", unc.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["scheme"], 1);
+    assert_eq!(v["keyframes"], word(&bytes, 20));
+    assert_eq!(
+        v["duration"].as_f64().unwrap() as f32,
+        f32::from_bits(word(&bytes, 28))
+    );
+    assert_eq!(v["nodes"], 56, "hanim1's clump has 56 HAnim nodes (AT-17)");
+
+    let out = tmp("compressed.anm");
+    let o = rwkit(&[
+        "anim",
+        "compress",
+        unc.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ours = std::fs::read(&out).unwrap();
+    let rw = std::fs::read(root.join("rwsdk37/examples/hanim4/models/compressed.anm")).unwrap();
+    assert_eq!(ours.len(), rw.len());
+    let junk = |i: usize| (0..56).any(|k| (32 + 22 * k + 18..32 + 22 * k + 22).contains(&i));
+    let differing: Vec<usize> = (0..rw.len())
+        .filter(|&i| ours[i] != rw[i] && !junk(i))
+        .collect();
+    assert!(
+        differing.is_empty(),
+        "differs at {:?}",
+        &differing[..differing.len().min(8)]
+    );
+
+    let o = rwkit(&[
+        "anim",
+        "compress",
+        out.to_str().unwrap(),
+        tmp("again.anm").to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a compressed animation is not compressed again"
+    );
+
+    let base = root.join("rwsdk37/examples/hanim2/models/delta.anm");
+    let d = tmp("delta.anm");
+    let o = rwkit(&[
+        "anim",
+        "delta",
+        base.to_str().unwrap(),
+        d.to_str().unwrap(),
+        "--time",
+        "0",
+    ]);
+    assert!(o.status.success());
+    let o = rwkit(&["anim", "info", d.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let src = std::fs::read(&base).unwrap();
+    assert_eq!(v["keyframes"], word(&src, 20));
+    // A delta relative to time 0: each node's keyframe at time 0 becomes the identity
+    // (quaternion (0,0,0,1), translation 0); standard keyframes are 36 bytes from offset 32.
+    let delta = std::fs::read(&d).unwrap();
+    let f = |at: usize| f32::from_bits(word(&delta, at));
+    let nodes = v["nodes"].as_u64().unwrap() as usize;
+    for k in 0..nodes {
+        let at = 32 + 36 * k;
+        assert_eq!(f(at), 0.0, "initial keyframe {k} is at time 0");
+        let q = [f(at + 4), f(at + 8), f(at + 12), f(at + 16)];
+        let t = [f(at + 20), f(at + 24), f(at + 28)];
+        assert!(
+            (q[0].abs() + q[1].abs() + q[2].abs()) < 1e-5 && (q[3].abs() - 1.0).abs() < 1e-5,
+            "{k}: {q:?}"
+        );
+        assert!(t.iter().all(|x| x.abs() < 1e-4), "{k}: {t:?}");
+    }
+}
