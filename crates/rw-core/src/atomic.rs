@@ -3,10 +3,10 @@
 //! (`RpAtomicStreamRead/Write`, `RpAtomicGetFlags`, `RpAtomicGetPipeline`).
 
 use crate::engine::Engine;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::Geometry;
 use crate::plugin::registry::RightToRender;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{ATOMIC, EXTENSION, GEOMETRY, RIGHT_TO_RENDER, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::Sphere;
@@ -89,14 +89,7 @@ impl Interpolator {
     }
 }
 
-impl HasExtension for Atomic {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Atomic);
 
 impl Atomic {
     /// `RpAtomicCreate` + `RpAtomicSetFrame` + `RpAtomicSetGeometry`: flags COLLISIONTEST |
@@ -153,12 +146,7 @@ impl Atomic {
             };
             let struct_tail = ctx.struct_tail(&mut r);
             Ok(Atomic {
-                meta: Meta {
-                    library_id: c.library_id,
-                    struct_id: s.library_id,
-                    layout: Default::default(),
-                    struct_tail,
-                },
+                meta: Meta::read(c, &s, struct_tail),
                 frame,
                 geometry,
                 flags,
@@ -185,6 +173,14 @@ impl Atomic {
 
     /// `RpAtomicStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        // R-VG-3: a 12-byte Struct (no `unused` word) is followed by the inline geometry, a
+        // 16-byte one is not; the reader decides by the Struct size.
+        if self.inline_geometry.is_some() != self.unused.is_none() {
+            return Err(Error::usage(
+                "an atomic carries an inline geometry exactly when its struct has no unused \
+                 word (12-byte pre-3.4 struct)",
+            ));
+        }
         let mut c = w.container(ATOMIC, self.meta.library_id, &self.meta.layout);
         c.child(w);
         let m = w.begin(STRUCT, self.meta.struct_id);

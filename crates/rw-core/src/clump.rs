@@ -9,7 +9,7 @@ use crate::frame::{FrameId, Frames};
 use crate::frame_list::FrameList;
 use crate::geometry::Geometry;
 use crate::light::Light;
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{
     ATOMIC, CAMERA, CLUMP, EXTENSION, FRAMELIST, GEOMETRY, GEOMETRY_LIST, LIGHT, STRUCT,
 };
@@ -85,14 +85,7 @@ pub struct Clump {
     pub extension: Extension,
 }
 
-impl HasExtension for Clump {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Clump);
 
 impl Clump {
     /// `RpClumpCreate`: an empty 3.7 clump.
@@ -325,12 +318,7 @@ impl Clump {
         }
         let ext = cr.find(EXTENSION, "extension")?;
         let mut clump = Clump {
-            meta: Meta {
-                library_id: c.library_id,
-                struct_id: s.library_id,
-                layout: Default::default(),
-                struct_tail,
-            },
+            meta: Meta::read(c, &s, struct_tail),
             has_light_camera_counts: has_counts,
             frame_list_meta,
             frames,
@@ -354,6 +342,14 @@ impl Clump {
             return Err(Error::usage(
                 "a clump with a 4-byte struct (before 3.3) cannot hold lights or cameras",
             ));
+        }
+        // R-VG-2: the reader looks for a geometry list iff the Struct version is 3.4 or later.
+        if self.geometry_list.is_some() != (self.meta.struct_id.version() >= 0x30400) {
+            return Err(Error::usage(format!(
+                "a clump has a geometry list exactly when its struct version is 3.4.0.0 or \
+                 later (struct stamped {:?})",
+                self.meta.struct_id
+            )));
         }
         let (frame_list, remap) = self.frame_list()?;
         let num_frames = frame_list.frames.len();

@@ -6,7 +6,7 @@ use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::material::MaterialList;
 use crate::mesh::{MeshHeader, MeshOwner};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{EXTENSION, GEOMETRY, MATLIST, STRUCT};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Reader, Writer};
 use crate::types::{BBox, Rgba, RwMatrix, Sphere, SurfaceProperties, TexCoords, V3d};
@@ -148,14 +148,7 @@ pub struct Geometry {
     pub lock_mode: u32,
 }
 
-impl HasExtension for Geometry {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(Geometry);
 
 impl MeshOwner for Geometry {
     fn is_native(&self) -> bool {
@@ -388,6 +381,15 @@ impl Geometry {
 
     /// `RpGeometryStreamWrite`.
     pub fn write(&self, engine: &Engine, w: &mut Writer) -> Result<()> {
+        // R-VG-6: the reader takes surface props from the Struct iff its version is below
+        // 3.4, so any other combination would write a Struct that reads back differently.
+        if self.surface_props.is_some() != (self.meta.struct_id.version() < 0x34000) {
+            return Err(Error::usage(format!(
+                "geometry surface properties are streamed exactly when the struct version is \
+                 below 3.4.0.0 (struct stamped {:?})",
+                self.meta.struct_id
+            )));
+        }
         let native = self.is_native();
         let nv = self.vertex_count();
         if !native {
@@ -405,9 +407,7 @@ impl Geometry {
         w.i32(self.num_vertices);
         w.i32(self.morph_targets.len() as i32);
         if let Some(sp) = &self.surface_props {
-            w.f32(sp.ambient);
-            w.f32(sp.specular);
-            w.f32(sp.diffuse);
+            w.surface_props(sp);
         }
         if !native {
             if let Some(p) = &self.prelit {
@@ -495,11 +495,7 @@ fn read_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Res
         return Err(r.invalid(format!("{nmt} morph targets (at least 1)")));
     }
     let surface_props = if s.version() < 0x34000 {
-        Some(SurfaceProperties {
-            ambient: r.f32()?,
-            specular: r.f32()?,
-            diffuse: r.f32()?,
-        })
+        Some(r.surface_props()?)
     } else {
         None
     };
@@ -544,12 +540,7 @@ fn read_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Res
     }
     let struct_tail = ctx.struct_tail(&mut r);
     Ok(Geometry {
-        meta: Meta {
-            library_id: c.library_id,
-            struct_id: s.library_id,
-            layout: Default::default(),
-            struct_tail,
-        },
+        meta: Meta::read(c, s, struct_tail),
         format,
         num_triangles: nt,
         num_vertices: nv,

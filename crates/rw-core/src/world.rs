@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{flags, tex_coord_sets};
 use crate::material::MaterialList;
 use crate::mesh::{MeshHeader, MeshOwner};
-use crate::plugin::{Extension, HasExtension};
+use crate::plugin::Extension;
 use crate::stream::ids::{ATOMIC_SECTOR, EXTENSION, MATLIST, PLANE_SECTOR, STRUCT, WORLD};
 use crate::stream::{ChunkRef, ContainerReader, LibraryId, Meta, ReadCtx, Writer};
 use crate::types::{BBox, Rgba, SurfaceProperties, TexCoords, V3d};
@@ -137,23 +137,7 @@ pub struct WorldSector {
     world_materials: usize,
 }
 
-impl HasExtension for World {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
-
-impl HasExtension for WorldSector {
-    fn extension(&self) -> &Extension {
-        &self.extension
-    }
-    fn extension_mut(&mut self) -> &mut Extension {
-        &mut self.extension
-    }
-}
+crate::impl_has_extension!(World, WorldSector);
 
 impl MeshOwner for WorldSector {
     fn is_native(&self) -> bool {
@@ -415,9 +399,7 @@ impl World {
         w.i32(self.root_is_world_sector);
         w.v3d(self.inv_world_origin);
         if let Some(sp) = &self.surface_props {
-            w.f32(sp.ambient);
-            w.f32(sp.specular);
-            w.f32(sp.diffuse);
+            w.surface_props(sp);
         }
         w.i32(self.num_triangles);
         w.i32(self.num_vertices);
@@ -451,15 +433,7 @@ fn read_world_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>) -> Result<World> {
     let old = size == WORLD_STRUCT_OLD;
     let root_is_world_sector = r.i32()?;
     let inv_world_origin = r.v3d()?;
-    let surface_props = if old {
-        Some(SurfaceProperties {
-            ambient: r.f32()?,
-            specular: r.f32()?,
-            diffuse: r.f32()?,
-        })
-    } else {
-        None
-    };
+    let surface_props = if old { Some(r.surface_props()?) } else { None };
     let num_triangles = r.i32()?;
     let num_vertices = r.i32()?;
     let num_plane_sectors = r.i32()?;
@@ -474,12 +448,7 @@ fn read_world_struct(s: &ChunkRef<'_>, c: &ChunkRef<'_>) -> Result<World> {
         Some(BBox { sup, inf })
     };
     Ok(World {
-        meta: Meta {
-            library_id: c.library_id,
-            struct_id: s.library_id,
-            layout: Default::default(),
-            struct_tail: Vec::new(),
-        },
+        meta: Meta::read(c, s, Vec::new()),
         root_is_world_sector,
         inv_world_origin,
         surface_props,

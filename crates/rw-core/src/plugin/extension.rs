@@ -38,25 +38,6 @@ impl Clone for Box<dyn PluginData> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Typed data is found by its concrete type (the box itself is not mistaken for it).
-    #[test]
-    fn typed_data_downcasts_through_the_box() {
-        #[derive(Debug, Clone, PartialEq)]
-        struct D(u32);
-        let mut e = Extension::default();
-        e.set(7, Box::new(D(5)));
-        assert_eq!(e.get::<D>(), Some(&D(5)));
-        e.get_mut::<D>().unwrap().0 = 6;
-        assert_eq!(e.get::<D>(), Some(&D(6)));
-        let c = e.clone();
-        assert_eq!(c.get::<D>(), Some(&D(6)));
-    }
-}
-
 /// The payload of one plugin chunk.
 #[derive(Debug, Clone)]
 pub enum ExtData {
@@ -105,6 +86,8 @@ impl Extension {
 
     /// Typed data of type `T`, if a codec decoded some.
     pub fn get<T: PluginData>(&self) -> Option<&T> {
+        // `(**d)`: the boxed value itself. `d.as_any()` would pick the blanket impl for
+        // `Box<dyn PluginData>` (a Box is `PluginData` too) and never downcast.
         self.entries.iter().find_map(|e| match &e.data {
             ExtData::Typed(d) => (**d).as_any().downcast_ref::<T>(),
             ExtData::Raw(_) => None,
@@ -149,5 +132,24 @@ impl Extension {
         let before = self.entries.len();
         self.entries.retain(|e| e.plugin_id != plugin_id);
         before != self.entries.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq)]
+    struct Data(u32);
+
+    /// Typed entries downcast to their own type (not to the `Box` around them).
+    #[test]
+    fn typed_entries_downcast() {
+        let mut ext = Extension::new(LibraryId::DEFAULT);
+        ext.set(0x11F, Box::new(Data(7)));
+        assert_eq!(ext.get::<Data>(), Some(&Data(7)));
+        ext.get_mut::<Data>().unwrap().0 = 8;
+        assert_eq!(ext.get::<Data>(), Some(&Data(8)));
+        assert!(ext.get::<u32>().is_none());
     }
 }
