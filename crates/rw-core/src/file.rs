@@ -24,17 +24,17 @@ use crate::world::World;
 #[derive(Debug, Clone)]
 pub enum Object {
     /// A clump (0x10).
-    Clump(Clump),
+    Clump(Box<Clump>),
     /// A world (0x0B).
-    World(World),
+    World(Box<World>),
     /// A texture dictionary (0x16).
-    TexDictionary(TexDictionary),
+    TexDictionary(Box<TexDictionary>),
     /// A UV-animation dictionary (0x2B).
-    UvAnimDict(Dict<AnimChunk>),
+    UvAnimDict(Box<Dict<AnimChunk>>),
     /// An animation (0x1B).
-    Animation(AnimChunk),
+    Animation(Box<AnimChunk>),
     /// A spline (0x0C).
-    Spline(Spline),
+    Spline(Box<Spline>),
     /// Any other chunk, kept as a lossless tree (DMorph animations, TOC, chunk groups …).
     Other(Chunk),
 }
@@ -87,12 +87,14 @@ pub fn read_object(c: &ChunkRef<'_>, ctx: &mut ReadCtx<'_>) -> Result<Object> {
     }
     let obj = ctx.scope(label, |ctx| {
         Ok(match c.type_id {
-            CLUMP => Object::Clump(Clump::read(c, ctx)?),
-            WORLD => Object::World(World::read(c, ctx)?),
-            TEX_DICTIONARY => Object::TexDictionary(TexDictionary::read(c, ctx)?),
-            UV_ANIM_DICT => Object::UvAnimDict(Dict::read(c, ANIM_ANIMATION, 0x36000, ctx)?),
-            ANIM_ANIMATION => Object::Animation(AnimChunk::read(c)?),
-            SPLINE => Object::Spline(Spline::read(c)?),
+            CLUMP => Object::Clump(Box::new(Clump::read(c, ctx)?)),
+            WORLD => Object::World(Box::new(World::read(c, ctx)?)),
+            TEX_DICTIONARY => Object::TexDictionary(Box::new(TexDictionary::read(c, ctx)?)),
+            UV_ANIM_DICT => {
+                Object::UvAnimDict(Box::new(Dict::read(c, ANIM_ANIMATION, 0x36000, ctx)?))
+            }
+            ANIM_ANIMATION => Object::Animation(Box::new(AnimChunk::read(c)?)),
+            SPLINE => Object::Spline(Box::new(Spline::read(c)?)),
             _ => Object::Other(Chunk::from_ref(c)),
         })
     })?;
@@ -157,7 +159,7 @@ impl RwFile {
     /// The first clump (`RpClumpStreamRead` after `RwStreamFindChunk(rwID_CLUMP)`).
     pub fn clump(&self) -> Option<&Clump> {
         self.objects.iter().find_map(|o| match o {
-            Object::Clump(c) => Some(c),
+            Object::Clump(c) => Some(&**c),
             _ => None,
         })
     }
@@ -165,7 +167,7 @@ impl RwFile {
     /// The first clump, mutable.
     pub fn clump_mut(&mut self) -> Option<&mut Clump> {
         self.objects.iter_mut().find_map(|o| match o {
-            Object::Clump(c) => Some(c),
+            Object::Clump(c) => Some(&mut **c),
             _ => None,
         })
     }
@@ -173,7 +175,7 @@ impl RwFile {
     /// The first world.
     pub fn world(&self) -> Option<&World> {
         self.objects.iter().find_map(|o| match o {
-            Object::World(w) => Some(w),
+            Object::World(w) => Some(&**w),
             _ => None,
         })
     }
@@ -181,7 +183,7 @@ impl RwFile {
     /// The first world, mutable.
     pub fn world_mut(&mut self) -> Option<&mut World> {
         self.objects.iter_mut().find_map(|o| match o {
-            Object::World(w) => Some(w),
+            Object::World(w) => Some(&mut **w),
             _ => None,
         })
     }
@@ -189,7 +191,7 @@ impl RwFile {
     /// The first texture dictionary.
     pub fn tex_dictionary(&self) -> Option<&TexDictionary> {
         self.objects.iter().find_map(|o| match o {
-            Object::TexDictionary(t) => Some(t),
+            Object::TexDictionary(t) => Some(&**t),
             _ => None,
         })
     }
@@ -197,7 +199,7 @@ impl RwFile {
     /// The first UV-animation dictionary.
     pub fn uv_anim_dict(&self) -> Option<&Dict<AnimChunk>> {
         self.objects.iter().find_map(|o| match o {
-            Object::UvAnimDict(d) => Some(d),
+            Object::UvAnimDict(d) => Some(&**d),
             _ => None,
         })
     }

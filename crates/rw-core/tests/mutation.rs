@@ -999,10 +999,8 @@ fn hostile_synthetic_files() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// 2^17 empty top-level chunks read, bounded — but not by AT-9's 16 × size: every top-level
-/// chunk becomes one [`rw_core::Object`], whose size is that of its largest variant (a clump,
-/// over 400 bytes) for a 12-byte chunk. The bound checked here is the one that holds today;
-/// boxing the large variants of `Object` would bring it under 16 ×.
+/// 2^17 empty top-level chunks read within AT-9's 16 × size + 1 MiB: every top-level chunk
+/// becomes one [`rw_core::Object`], whose large variants are boxed.
 #[test]
 fn many_empty_top_level_chunks() {
     let engine = Engine::default();
@@ -1012,7 +1010,8 @@ fn many_empty_top_level_chunks() {
     assert_eq!(out.file.objects.len(), 1 << 17);
     assert_eq!(out.file.to_bytes(&engine).unwrap(), data);
     let per_object = std::mem::size_of::<rw_core::Object>();
-    let limit = (per_object + 64) * (1 << 17) + (1 << 20);
+    // AT-9's bound holds for these too now that the large objects are boxed.
+    let limit = 16 * data.len() + (1 << 20);
     eprintln!(
         "2^17 empty top-level chunks: {peak} bytes at peak ({:.1} x input; {per_object} bytes per object)",
         peak as f64 / data.len() as f64
