@@ -6,3 +6,6 @@
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+
+pub mod hanim;
+pub mod skin;

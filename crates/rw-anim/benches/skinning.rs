@@ -1,0 +1,140 @@
+//! CPU skinning throughput (`RpSkin`'s generic matrix blend): 1 M vertices with four weights
+//! each, positions and normals, 64 bones, one core. Measures [`SkinningJob::run`] against the
+//! plain scalar loop [`SkinningJob::run_scalar`] in the same run and prints the ratio.
+//!
+//! `CARGO_TARGET_DIR=/work/target-skin cargo bench -p rw-anim --bench skinning`
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, Throughput};
+use glam::{Affine3A, Quat, Vec3};
+use rw_anim::skin::{pack_indices, BonePalette, MatrixWeights, SkinningJob};
+
+const VERTICES: usize = 1 << 20;
+const BONES: usize = 64;
+
+/// A small deterministic generator (xorshift), so every run skins the same data.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn unit(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    fn signed(&mut self) -> f32 {
+        self.unit() * 2.0 - 1.0
+    }
+}
+
+struct Data {
+    palette: BonePalette,
+    weights: Vec<MatrixWeights>,
+    indices: Vec<u32>,
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+}
+
+fn data() -> Data {
+    let mut r = Rng(0x9E37_79B9_7F4A_7C15);
+    let bones: Vec<Affine3A> = (0..BONES)
+        .map(|_| {
+            let axis = Vec3::new(r.signed(), r.signed(), r.signed()).normalize_or(Vec3::Z);
+            Affine3A::from_rotation_translation(
+                Quat::from_axis_angle(axis, r.signed() * 3.0),
+                Vec3::new(r.signed(), r.signed(), r.signed()) * 10.0,
+            )
+        })
+        .collect();
+    let mut weights = Vec::with_capacity(VERTICES);
+    let mut indices = Vec::with_capacity(VERTICES);
+    let mut positions = Vec::with_capacity(VERTICES);
+    let mut normals = Vec::with_capacity(VERTICES);
+    for _ in 0..VERTICES {
+        let mut w = [
+            0.1 + r.unit(),
+            0.1 + r.unit(),
+            0.1 + r.unit(),
+            0.1 + r.unit(),
+        ];
+        w.sort_by(|a, b| b.total_cmp(a));
+        let sum: f32 = w.iter().sum();
+        weights.push(MatrixWeights::new(w.map(|x| x / sum)));
+        let b = || (r.next() % BONES as u64) as u8;
+        let mut b = b;
+        indices.push(pack_indices(b(), b(), b(), b()));
+        positions.push(Vec3::new(r.signed(), r.signed(), r.signed()) * 5.0);
+        normals.push(Vec3::new(r.signed(), r.signed(), r.signed()).normalize_or(Vec3::Y));
+    }
+    Data {
+        palette: BonePalette::new(&bones).unwrap(),
+        weights,
+        indices,
+        positions,
+        normals,
+    }
+}
+
+fn job<'a>(d: &'a Data, op: &'a mut [Vec3], on: &'a mut [Vec3]) -> SkinningJob<'a> {
+    SkinningJob {
+        palette: &d.palette,
+        weights: &d.weights,
+        indices: &d.indices,
+        positions: &d.positions,
+        normals: &d.normals,
+        out_positions: op,
+        out_normals: on,
+    }
+}
+
+/// Best of `runs` timings of one pass, in seconds.
+fn best(runs: usize, mut f: impl FnMut()) -> f64 {
+    let mut best = Duration::MAX;
+    for _ in 0..runs {
+        let t = Instant::now();
+        f();
+        best = best.min(t.elapsed());
+    }
+    best.as_secs_f64()
+}
+
+fn main() {
+    let d = data();
+    let mut op = vec![Vec3::ZERO; VERTICES];
+    let mut on = vec![Vec3::ZERO; VERTICES];
+
+    let mut c = Criterion::default()
+        .configure_from_args()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4))
+        .sample_size(20);
+    let mut g = c.benchmark_group("skinning 1M vertices, 4 weights, 64 bones");
+    g.throughput(Throughput::Elements(VERTICES as u64));
+    g.bench_function("SkinningJob::run", |b| {
+        b.iter(|| job(&d, &mut op, &mut on).run().unwrap());
+        black_box(&op);
+    });
+    g.bench_function("SkinningJob::run_scalar", |b| {
+        b.iter(|| job(&d, &mut op, &mut on).run_scalar().unwrap());
+        black_box(&op);
+    });
+    g.finish();
+    c.final_summary();
+
+    // The ratio, from one more timing of each in this run.
+    let fast = best(15, || job(&d, &mut op, &mut on).run().unwrap());
+    let scalar = best(15, || job(&d, &mut op, &mut on).run_scalar().unwrap());
+    let mvs = |s: f64| VERTICES as f64 / s / 1e6;
+    println!(
+        "skinning summary: run {:.1} M vertices/s, run_scalar {:.1} M vertices/s, ratio {:.2}x \
+         (target >= 166 M vertices/s)",
+        mvs(fast),
+        mvs(scalar),
+        scalar / fast
+    );
+}
