@@ -339,6 +339,17 @@ impl Skin {
     }
 }
 
+/// The inverse bone matrix as the seed's exporter code computes it (§15.2.2:
+/// `RwMatrixInvert(inv, rootLTM)`, `RwMatrixMultiply(rel, LTM, inv)`,
+/// `RwMatrixInvert(ibm, rel)`) for `RpSkinCreate`: `inverse(LTM(bone) × inverse(LTM(root)))`.
+/// For skinning to be the identity in the bind pose, `root_ltm` must be the LTM of the skin
+/// space — the atomic's frame (or, for a local-space hierarchy, the parent frame of its root).
+/// A singular matrix is an error.
+pub fn inverse_bone_matrix(bone_ltm: &RwMatrix, root_ltm: &RwMatrix) -> Result<RwMatrix> {
+    let relative = RwMatrix::multiply(bone_ltm, &root_ltm.invert()?);
+    relative.invert()
+}
+
 /// The largest leading non-zero weight count (at least 1) and the used bones, ascending.
 pub(crate) fn derive_usage(weights: &[MatrixWeights], indices: &[u32]) -> (u8, Vec<u8>) {
     let mut used = [false; MAX_BONES];
