@@ -1183,8 +1183,8 @@ proptest! {
         let mut c = vec![V3d::ZERO; n];
         SkinningJob { palette: &pal, weights: &weights, indices: &indices, positions: &p,
             normals: &[], out_positions: &mut c, out_normals: &mut [] }.run().unwrap();
-        for i in 0..n {
-            prop_assert!(close(c[i], b.0[i], 1e-4));
+        for (x, y) in c.iter().zip(&b.0) {
+            prop_assert!(close(*x, *y, 1e-4));
         }
     }
 }
