@@ -5,7 +5,7 @@
 
 use std::fmt;
 
-use glam::{Affine3A, Vec3, Vec3A, Vec4};
+use glam::{Affine3A, Vec3, Vec4};
 use rw_core::error::{Error, Result};
 use rw_core::frame::{FrameId, Frames};
 use rw_core::types::{RwMatrix, V3d};
@@ -19,6 +19,9 @@ use crate::hanim::{flags, Hierarchy};
 #[derive(Clone)]
 pub struct BonePalette {
     matrices: Box<[Affine3A; MAX_BONES]>,
+    /// The same matrices for the skinning loop: three columns with the translation in their
+    /// fourth lanes, `(x_axis, t.x)`, `(y_axis, t.y)`, `(z_axis, t.z)`.
+    packed: Box<[[Vec4; 3]; MAX_BONES]>,
     num_bones: usize,
 }
 
@@ -43,8 +46,17 @@ impl BonePalette {
         }
         let mut m = Box::new([Affine3A::ZERO; MAX_BONES]);
         m[..matrices.len()].copy_from_slice(matrices);
+        let mut packed = Box::new([[Vec4::ZERO; 3]; MAX_BONES]);
+        for (p, a) in packed.iter_mut().zip(matrices) {
+            *p = [
+                a.matrix3.x_axis.extend(a.translation.x),
+                a.matrix3.y_axis.extend(a.translation.y),
+                a.matrix3.z_axis.extend(a.translation.z),
+            ];
+        }
         Ok(BonePalette {
             matrices: m,
+            packed,
             num_bones: matrices.len(),
         })
     }
@@ -192,7 +204,7 @@ impl SkinningJob<'_> {
     /// written but meaningless: such a bone counts as a zero matrix).
     pub fn run(self) -> Result<()> {
         self.validate()?;
-        let pal = &*self.palette.matrices;
+        let pal = &*self.palette.packed;
         let top = if self.normals.is_empty() {
             skin_positions(
                 pal,
@@ -285,28 +297,32 @@ impl BonePalette {
 /// keeps the square root and division off the per-vertex dependency chain).
 const BLOCK: usize = 64;
 
-/// `s · m` as four scaled columns.
+type Packed = [Vec4; 3];
+
+/// `s · m`.
 #[inline(always)]
-fn scaled(m: &Affine3A, s: f32) -> [Vec3A; 4] {
-    let s = Vec3A::splat(s);
-    [
-        m.matrix3.x_axis * s,
-        m.matrix3.y_axis * s,
-        m.matrix3.z_axis * s,
-        m.translation * s,
-    ]
+fn scaled(m: &Packed, s: f32) -> Packed {
+    let s = Vec4::splat(s);
+    [m[0] * s, m[1] * s, m[2] * s]
 }
 
 #[inline(always)]
-fn add(a: [Vec3A; 4], b: [Vec3A; 4]) -> [Vec3A; 4] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+fn add(a: Packed, b: Packed) -> Packed {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-/// The blended matrix of one vertex (as columns x, y, z, translation) and one past the
-/// highest bone index it used; a vertex whose first weight is 0 gets the zero matrix and 0.
-/// The sums are paired to keep the dependency chain short.
+/// The number of leading non-zero weights.
 #[inline(always)]
-fn blend(pal: &[Affine3A; MAX_BONES], w: &MatrixWeights, packed: u32) -> ([Vec3A; 4], u32) {
+fn leading(w: &MatrixWeights) -> u32 {
+    let m = Vec4::from_array(w.to_array()).cmpne(Vec4::ZERO).bitmask();
+    (!m).trailing_zeros()
+}
+
+/// The blended matrix of one vertex and one past the highest bone index it used; a vertex
+/// whose first weight is 0 gets the zero matrix and 0. The sums are paired to keep the
+/// dependency chain short.
+#[inline(always)]
+fn blend(pal: &[Packed; MAX_BONES], w: &MatrixWeights, packed: u32) -> (Packed, u32) {
     let b = [
         packed & 0xFF,
         (packed >> 8) & 0xFF,
@@ -314,38 +330,41 @@ fn blend(pal: &[Affine3A; MAX_BONES], w: &MatrixWeights, packed: u32) -> ([Vec3A
         packed >> 24,
     ];
     let m = |k: usize| &pal[b[k] as usize];
-    if w.w0 != 0.0 && w.w1 != 0.0 && w.w2 != 0.0 && w.w3 != 0.0 {
-        let top = b[0].max(b[1]).max(b[2].max(b[3])) + 1;
-        let lo = add(scaled(m(0), w.w0), scaled(m(1), w.w1));
-        let hi = add(scaled(m(2), w.w2), scaled(m(3), w.w3));
-        (add(lo, hi), top)
-    } else if w.w0 == 0.0 {
-        ([Vec3A::ZERO; 4], 0)
-    } else if w.w1 == 0.0 {
-        (scaled(m(0), w.w0), b[0] + 1)
-    } else if w.w2 == 0.0 {
-        let top = b[0].max(b[1]) + 1;
-        (add(scaled(m(0), w.w0), scaled(m(1), w.w1)), top)
-    } else {
-        let top = b[0].max(b[1]).max(b[2]) + 1;
-        let lo = add(scaled(m(0), w.w0), scaled(m(1), w.w1));
-        (add(lo, scaled(m(2), w.w2)), top)
+    match leading(w) {
+        0 => ([Vec4::ZERO; 3], 0),
+        1 => (scaled(m(0), w.w0), b[0] + 1),
+        2 => (
+            add(scaled(m(0), w.w0), scaled(m(1), w.w1)),
+            b[0].max(b[1]) + 1,
+        ),
+        3 => {
+            let lo = add(scaled(m(0), w.w0), scaled(m(1), w.w1));
+            (add(lo, scaled(m(2), w.w2)), b[0].max(b[1]).max(b[2]) + 1)
+        }
+        _ => {
+            let lo = add(scaled(m(0), w.w0), scaled(m(1), w.w1));
+            let hi = add(scaled(m(2), w.w2), scaled(m(3), w.w3));
+            (add(lo, hi), b[0].max(b[1]).max(b[2].max(b[3])) + 1)
+        }
     }
 }
 
 #[inline(always)]
-fn point(m: &[Vec3A; 4], p: V3d) -> V3d {
-    ((m[0] * p.x + m[1] * p.y) + (m[2] * p.z + m[3])).into()
+fn point(m: &Packed, p: V3d) -> V3d {
+    let t = Vec4::new(m[0].w, m[1].w, m[2].w, 0.0);
+    let r = (m[0] * p.x + m[1] * p.y) + (m[2] * p.z + t);
+    V3d::new(r.x, r.y, r.z)
 }
 
 #[inline(always)]
-fn vector(m: &[Vec3A; 4], v: V3d) -> V3d {
-    ((m[0] * v.x + m[1] * v.y) + m[2] * v.z).into()
+fn vector(m: &Packed, v: V3d) -> V3d {
+    let r = (m[0] * v.x + m[1] * v.y) + m[2] * v.z;
+    V3d::new(r.x, r.y, r.z)
 }
 
 /// Positions only; returns one past the highest bone index used (0 if none).
 fn skin_positions(
-    pal: &[Affine3A; MAX_BONES],
+    pal: &[Packed; MAX_BONES],
     weights: &[MatrixWeights],
     indices: &[u32],
     positions: &[V3d],
@@ -391,7 +410,7 @@ fn normalize4(v: &mut [V3d]) {
 
 /// Positions and normals; returns one past the highest bone index used (0 if none).
 fn skin_positions_normals(
-    pal: &[Affine3A; MAX_BONES],
+    pal: &[Packed; MAX_BONES],
     weights: &[MatrixWeights],
     indices: &[u32],
     positions: &[V3d],
