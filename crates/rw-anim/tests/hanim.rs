@@ -679,7 +679,8 @@ proptest! {
         for s in 0..f.len() {
             if let Ok(sub) = h.create_sub_hierarchy(s, 0, -1) {
                 prop_assert!(sub.start_node() + sub.num_nodes() <= f.len());
-                let _ = sub.update_matrices(&mut h, &mut frames, &vec![RwMatrix::IDENTITY; sub.num_nodes()]);
+                let locals = vec![RwMatrix::IDENTITY; sub.num_nodes()];
+                let _ = sub.update_matrices(&mut h, &mut frames, &locals);
             }
         }
     }

@@ -1169,7 +1169,9 @@ proptest! {
             indices.push(pack_indices(b(), b(), b(), b()));
         }
         let p: Vec<V3d> = (0..n).map(|_| V3d::new(r.unit(), r.unit(), r.unit()) * 3.0).collect();
-        let nr: Vec<V3d> = (0..n).map(|_| V3d::new(r.unit() - 0.5, r.unit(), r.unit() - 0.5)).collect();
+        let nr: Vec<V3d> = (0..n)
+            .map(|_| V3d::new(r.unit() - 0.5, r.unit(), r.unit() - 0.5))
+            .collect();
         let mut a = (vec![V3d::ZERO; n], vec![V3d::ZERO; n]);
         let mut b = (vec![V3d::ZERO; n], vec![V3d::ZERO; n]);
         SkinningJob { palette: &pal, weights: &weights, indices: &indices, positions: &p,

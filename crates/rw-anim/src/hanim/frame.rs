@@ -135,9 +135,11 @@ pub fn frame_get_hierarchy_mut(frames: &mut Frames, frame: FrameId) -> Option<&m
     Some(h)
 }
 
-/// Runs `f` on the hierarchy carried by `frame` together with the frames (so it can attach
-/// or update them): the hierarchy is moved out of the frame's extension for the call and put
-/// back afterwards, also when `f` fails. An error if the frame carries no hierarchy.
+/// `RpHAnimFrameGetHierarchy(frame)` followed by work that also needs the frames
+/// (`RpHAnimHierarchyAttach`, `RpHAnimHierarchyUpdateMatrices`, skin matrix set-up): runs `f`
+/// on the hierarchy carried by `frame` together with the frames. The hierarchy is moved out of
+/// the frame's extension for the call and put back afterwards, also when `f` fails. An error
+/// if the frame carries no hierarchy.
 ///
 /// ```
 /// # use rw_anim::hanim::*;
@@ -222,9 +224,10 @@ pub(crate) fn attach_nodes(
     Ok(())
 }
 
-/// The frame carrying the hierarchy of a clump (R-HT-10): the first frame, in pre-order from
-/// the clump's frame (then any other root), whose HAnim extension holds a hierarchy — in
-/// exported clumps the clump frame's first child, the root bone.
+/// The frame carrying the hierarchy of a clump (R-HT-10, the seed's `RwFrameForAllChildren`
+/// + `RpHAnimFrameGetHierarchy` search): the first frame, in pre-order from the clump's frame
+/// (`RpClumpGetFrame`, then any other root), whose HAnim extension holds a hierarchy — in
+/// exported clumps the clump frame's first child.
 pub fn clump_find_hierarchy(clump: &Clump) -> Option<FrameId> {
     let frames = &clump.frames;
     let mut roots: Vec<FrameId> = Vec::new();
@@ -243,7 +246,8 @@ pub fn clump_find_hierarchy(clump: &Clump) -> Option<FrameId> {
     None
 }
 
-/// The hierarchy of a clump ([`clump_find_hierarchy`]).
+/// `RpHAnimFrameGetHierarchy` of the frame [`clump_find_hierarchy`] finds: the hierarchy of a
+/// clump.
 pub fn clump_get_hierarchy(clump: &Clump) -> Option<&Hierarchy> {
     frame_get_hierarchy(&clump.frames, clump_find_hierarchy(clump)?)
 }

@@ -88,7 +88,7 @@ pub struct NodePose {
 }
 
 impl NodePose {
-    /// The identity pose.
+    /// The identity pose (`RtQuatInit(q, 0, 0, 0, 1)` and a zero translation).
     pub const IDENTITY: NodePose = NodePose {
         rotation: Quat::IDENTITY,
         translation: Vec3::ZERO,
@@ -287,8 +287,9 @@ impl Hierarchy {
         self.matrices.as_deref_mut()
     }
 
-    /// The parent node of every node, from the push/pop flags (`None` for the root and for
-    /// every node whose parent is the hierarchy's parent frame). Errors as
+    /// The parent node of every node as the matrix stack of `RpHAnimHierarchyUpdateMatrices`
+    /// walks the push/pop flags (`None` for the root and every other node whose parent is the
+    /// hierarchy's parent frame); no RenderWare function of its own. Errors as
     /// [`check_topology`].
     pub fn parent_indices(&self) -> Result<Vec<Option<usize>>> {
         let flags: Vec<u32> = self.nodes.iter().map(|n| n.flags).collect();

@@ -125,7 +125,8 @@ impl SubHierarchy {
         self.num_nodes
     }
 
-    /// The index in the parent of the sub's first node (`startNode`).
+    /// `startNode` of `RpHAnimHierarchyCreateSubHierarchy`: the parent index of the sub's
+    /// first node.
     pub fn start_node(&self) -> usize {
         self.start
     }

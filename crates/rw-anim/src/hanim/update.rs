@@ -7,7 +7,8 @@ use rw_core::types::RwMatrix;
 
 use super::{flags, NodeInfo, POP_PARENT_MATRIX, PUSH_PARENT_MATRIX};
 
-/// Checks that push/pop flags describe a hierarchy the matrix stack can walk: no node before
+/// Checks that push/pop flags describe a hierarchy the matrix stack of
+/// `RpHAnimHierarchyUpdateMatrices` can walk (RenderWare itself does not check): no node before
 /// the last one pops an empty stack (the last node's POP on an empty stack is normal — the
 /// last leaf of most real hierarchies does it; it restores the initial parent). An error
 /// names the first offending node.

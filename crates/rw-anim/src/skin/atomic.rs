@@ -53,7 +53,8 @@ impl SkinAtomic {
         }
     }
 
-    /// The pipeline type set by the right-to-render chunk or `RpSkinAtomicSetType`.
+    /// The pipeline type set by the right-to-render chunk or `RpSkinAtomicSetType`
+    /// (`RpSkinAtomicGetType` without the stream "always" rule).
     pub fn skin_type(&self) -> Option<SkinType> {
         self.skin_type
     }
@@ -63,7 +64,8 @@ impl SkinAtomic {
         self.hierarchy
     }
 
-    /// The payload of an old-style skin chunk on the atomic, kept raw.
+    /// The payload of an old-style skin chunk on the atomic (what RW 3.7's `SkinAtomicRead`
+    /// reads for compatibility), kept raw.
     pub fn legacy(&self) -> Option<&[u8]> {
         self.legacy.as_deref()
     }
@@ -150,7 +152,8 @@ pub fn atomic_get_type(atomic: &Atomic, geometry: Option<&Geometry>) -> SkinType
     }
 }
 
-/// [`atomic_get_type`] for atomic `index` of a clump (with its geometry).
+/// `RpSkinAtomicGetType` ([`atomic_get_type`]) for atomic `index` of a clump, with its
+/// geometry.
 pub fn clump_atomic_get_type(clump: &Clump, index: usize) -> SkinType {
     match clump.atomics.get(index) {
         Some(a) => atomic_get_type(a, clump.atomic_geometry(index)),
@@ -158,7 +161,8 @@ pub fn clump_atomic_get_type(clump: &Clump, index: usize) -> SkinType {
     }
 }
 
-/// Skinned positions and normals of an atomic, in the atomic's object space.
+/// Skinned positions and normals of an atomic, in the atomic's object space: what RpSkin's
+/// generic pipeline hands to rendering (no RenderWare type of its own).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SkinnedVertices {
     /// One position per vertex.
@@ -182,8 +186,8 @@ pub fn clump_skin_atomic(clump: &mut Clump, index: usize) -> Result<SkinnedVerti
     Ok(out)
 }
 
-/// [`clump_skin_atomic`] into existing buffers (resized to the vertex count; normals left
-/// empty when the geometry has none).
+/// The generic skin pipeline's CPU stage ([`clump_skin_atomic`]) into existing buffers
+/// (resized to the vertex count; normals left empty when the geometry has none).
 pub fn clump_skin_atomic_into(
     clump: &mut Clump,
     index: usize,

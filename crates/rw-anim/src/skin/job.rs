@@ -36,7 +36,8 @@ impl fmt::Debug for BonePalette {
 
 impl BonePalette {
     /// A palette of the given skin matrices (each takes a skin-space point to its skinned
-    /// position for a full weight on that bone). At most 256.
+    /// position for a full weight on that bone), as RpSkin's pipeline computes them per
+    /// atomic. At most 256 (`rpSKINMAXNUMBEROFMATRICES`).
     pub fn new(matrices: &[Affine3A]) -> Result<BonePalette> {
         if matrices.len() > MAX_BONES {
             return Err(Error::usage(format!(
@@ -61,13 +62,13 @@ impl BonePalette {
         })
     }
 
-    /// [`BonePalette::new`] from RenderWare matrices (row vectors, `p' = p·M`).
+    /// [`BonePalette::new`] from `RwMatrix`es (row vectors, `p' = p·M`).
     pub fn from_rw_matrices(matrices: &[RwMatrix]) -> Result<BonePalette> {
         let a: Vec<Affine3A> = matrices.iter().map(RwMatrix::to_affine).collect();
         BonePalette::new(&a)
     }
 
-    /// The skin pipeline's matrix set-up (`_rpSkinPrepareAtomicMatrix`, R-IBM-4):
+    /// The skin pipeline's matrix set-up (R-IBM-4; internal to RpSkin's pipelines):
     /// `S_i = IBM_i × M_i × X` for each bone `i` of `skin`, where `bone_matrices[i]` is the
     /// bone's current matrix `M_i` (the hierarchy's matrix, or its frame's LTM) and `x`
     /// the inverse of the skin space's LTM (`None`: identity, for local-space hierarchies).
@@ -135,12 +136,12 @@ impl BonePalette {
         }
     }
 
-    /// The number of bones.
+    /// The number of bones (`RpSkinGetNumBones` of the skin it was made for).
     pub fn num_bones(&self) -> usize {
         self.num_bones
     }
 
-    /// The bones' matrices.
+    /// The bones' skin matrices (RpSkin's per-atomic matrix array).
     pub fn matrices(&self) -> &[Affine3A] {
         &self.matrices[..self.num_bones]
     }
@@ -173,7 +174,8 @@ pub struct SkinningJob<'a> {
 }
 
 impl SkinningJob<'_> {
-    /// Checks the array lengths: weights, indices, positions and output positions agree,
+    /// Checks what the skin pipeline takes for granted, the array lengths: weights, indices,
+    /// positions and output positions agree,
     /// normals are empty or one per vertex, and output normals match them.
     pub fn validate(&self) -> Result<()> {
         let n = self.positions.len();
@@ -199,7 +201,8 @@ impl SkinningJob<'_> {
         Ok(())
     }
 
-    /// Runs the job ([`SkinningJob::validate`] first). An index at or past the palette's bone
+    /// Runs the job — the generic skin pipeline's matrix blend and vertex transform
+    /// ([`SkinningJob::validate`] first). An index at or past the palette's bone
     /// count in a used weight slot is an error reported after the pass (the outputs are then
     /// written but meaningless: such a bone counts as a zero matrix).
     pub fn run(self) -> Result<()> {
@@ -227,8 +230,9 @@ impl SkinningJob<'_> {
         self.palette.check_index(top)
     }
 
-    /// The same computation as a plain scalar loop (per vertex and weight slot: transform,
-    /// scale, add; bounds-checked indexing): the reference of the tests and benchmarks.
+    /// The same computation as [`SkinningJob::run`] in a plain scalar loop (per vertex and
+    /// weight slot: transform, scale, add; bounds-checked indexing): the reference of the
+    /// tests and benchmarks.
     /// Errors on an index past the palette before writing that vertex.
     pub fn run_scalar(self) -> Result<()> {
         self.validate()?;

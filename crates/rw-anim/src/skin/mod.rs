@@ -33,7 +33,8 @@ pub const MATFX_PLUGIN_ID: u32 = 0x120;
 /// `rwID_TOONPLUGIN`: the Toon plugin (FX Pack), for the TOON skin pipeline.
 pub const TOON_PLUGIN_ID: u32 = 0x12E;
 
-/// The most bones one skin can index (`RwUInt8` bone indices, R-SK-5).
+/// The most bones one skin can index (`RwUInt8` bone indices, R-SK-5; RW 3.7's
+/// `rpSKINMAXNUMBEROFMATRICES`).
 pub const MAX_BONES: usize = 256;
 
 /// `RwMatrixWeights`: the weights of a vertex's four bone slots; `w0` belongs to the bone in
@@ -54,7 +55,7 @@ pub struct MatrixWeights {
 }
 
 impl MatrixWeights {
-    /// Weights from an array `[w0, w1, w2, w3]`.
+    /// An `RwMatrixWeights` from an array `[w0, w1, w2, w3]`.
     pub const fn new(w: [f32; 4]) -> MatrixWeights {
         MatrixWeights {
             w0: w[0],
@@ -64,12 +65,12 @@ impl MatrixWeights {
         }
     }
 
-    /// The weights as `[w0, w1, w2, w3]`.
+    /// The `RwMatrixWeights` members as `[w0, w1, w2, w3]`.
     pub const fn to_array(self) -> [f32; 4] {
         [self.w0, self.w1, self.w2, self.w3]
     }
 
-    /// How many leading weights are non-zero (the slots skinning uses, R-SK-2).
+    /// How many leading weights are non-zero: the slots RpSkin's matrix blend uses (R-SK-2).
     pub fn active_count(&self) -> usize {
         self.to_array().iter().take_while(|&&w| w != 0.0).count()
     }
@@ -81,7 +82,8 @@ pub const fn pack_indices(b1: u8, b2: u8, b3: u8, b4: u8) -> u32 {
     ((b4 as u32) << 24) | ((b3 as u32) << 16) | ((b2 as u32) << 8) | b1 as u32
 }
 
-/// The bone of weight slot `slot` (0–3) in packed indices: `(packed >> 8·slot) & 0xFF`.
+/// The inverse of the seed's `PACK` macro for one slot: the bone of weight slot `slot` (0–3)
+/// in packed indices, `(packed >> 8·slot) & 0xFF`.
 pub const fn unpack_index(packed: u32, slot: u32) -> u8 {
     (packed >> (8 * (slot & 3))) as u8
 }
@@ -100,7 +102,7 @@ pub enum SkinType {
 }
 
 impl SkinType {
-    /// The RenderWare value (the right-to-render chunk's extra data).
+    /// The `RpSkinType` value (the right-to-render chunk's extra data).
     pub const fn raw(self) -> u32 {
         match self {
             SkinType::NotSkinned => 0,
@@ -110,7 +112,7 @@ impl SkinType {
         }
     }
 
-    /// The type of a RenderWare value, `None` for an unknown one.
+    /// The `RpSkinType` of a raw value, `None` for an unknown one.
     pub const fn from_raw(raw: u32) -> Option<SkinType> {
         match raw {
             0 => Some(SkinType::NotSkinned),
@@ -255,7 +257,8 @@ impl Skin {
         self.num_bones
     }
 
-    /// The number of vertices (that of the geometry the skin belongs to).
+    /// The `numVertices` of `RpSkinCreate` (`RpGeometryGetNumVertices` of the skin's
+    /// geometry).
     pub fn num_vertices(&self) -> usize {
         self.weights.len()
     }
@@ -321,8 +324,9 @@ impl Skin {
         Ok(())
     }
 
-    /// Checks that every used weight slot names a bone below [`Skin::num_bones`] (skins read
-    /// from a file are not checked on read; [`SkinningJob`] reports such indices too).
+    /// Checks what `RpSkinCreate` asserts for a skin read from a file (which is not checked on
+    /// read): every used weight slot names a bone below [`Skin::num_bones`]. [`SkinningJob`]
+    /// reports such indices too.
     pub fn validate_bone_indices(&self) -> Result<()> {
         for (v, (w, &packed)) in self.weights.iter().zip(&self.indices).enumerate() {
             for slot in 0..w.active_count() as u32 {
