@@ -224,10 +224,10 @@ pub(crate) fn attach_nodes(
     Ok(())
 }
 
-/// The frame carrying the hierarchy of a clump (R-HT-10, the seed's `RwFrameForAllChildren`
-/// + `RpHAnimFrameGetHierarchy` search): the first frame, in pre-order from the clump's frame
-/// (`RpClumpGetFrame`, then any other root), whose HAnim extension holds a hierarchy — in
-/// exported clumps the clump frame's first child.
+/// The frame carrying the hierarchy of a clump (R-HT-10, the seed's search with
+/// `RwFrameForAllChildren` and `RpHAnimFrameGetHierarchy`): the first frame, in pre-order from
+/// the clump's frame (`RpClumpGetFrame`, then any other root), whose HAnim extension holds a
+/// hierarchy — in exported clumps the clump frame's first child.
 pub fn clump_find_hierarchy(clump: &Clump) -> Option<FrameId> {
     let frames = &clump.frames;
     let mut roots: Vec<FrameId> = Vec::new();
