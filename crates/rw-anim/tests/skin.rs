@@ -1190,3 +1190,25 @@ proptest! {
         }
     }
 }
+
+/// An old-style skin chunk on an atomic (0x116 in the atomic's extension) is kept byte for
+/// byte; the skin atomic plugin writes nothing for atomics without one.
+#[test]
+fn legacy_atomic_skin_chunk_is_kept() {
+    let e = engine();
+    let a = rw_core::atomic::Atomic::new(0, 0, rw_core::stream::LibraryId::DEFAULT);
+    let payload: Vec<u8> = (0u8..40).collect();
+    let mut ctx = ReadCtx::new(&e);
+    let mut r = Reader::new(&payload, 0);
+    let d = skin::SkinAtomicCodec.read(&mut r, &a, &mut ctx).unwrap();
+    assert!(r.is_empty());
+    let mut w = Writer::new();
+    assert!(skin::SkinAtomicCodec.write(d.as_ref(), &a, &mut w).unwrap());
+    assert_eq!(w.into_bytes(), payload);
+    let mut b = a.clone();
+    skin::atomic_set_hierarchy(&mut b, Some(FrameId(3)));
+    let data = b.extension.get::<skin::SkinAtomic>().unwrap();
+    assert!(!skin::SkinAtomicCodec
+        .write(data, &b, &mut Writer::new())
+        .unwrap());
+}

@@ -116,7 +116,8 @@ impl NodePose {
 /// its links to frames.
 ///
 /// Not here: `currentAnim` (the `RtAnimInterpolator`, see rw-anim's RtAnim); the matrix update
-/// takes the nodes' local transforms instead.
+/// takes the nodes' local transforms instead. `RpHAnimHierarchyDestroy` is `Drop` (or
+/// [`frame_set_hierarchy`] with `None` for one a frame carries).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hierarchy {
     flags: u32,

@@ -169,7 +169,8 @@ pub(crate) struct OldFormat {
 
 /// `RpSkin`: the skinning data of a geometry — per-vertex weights and packed bone indices
 /// in the geometry's vertex order, and one inverse bone matrix (skin space to bone space) per
-/// bone, in bone (= hierarchy node) order.
+/// bone, in bone (= hierarchy node) order. `RpSkinDestroy` is `Drop` (a geometry drops its
+/// skin with it; hierarchies are not affected).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skin {
     num_bones: usize,
