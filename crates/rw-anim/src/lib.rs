@@ -9,6 +9,8 @@
 
 pub mod anim;
 pub mod cmpkey;
+pub mod hanim;
 pub mod quat;
+pub mod skin;
 pub mod slerp;
 pub mod stdkey;
