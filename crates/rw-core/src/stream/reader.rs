@@ -223,28 +223,14 @@ impl<'a> Reader<'a> {
 
     /// `RwStreamReadChunkHeaderInfo`: the next chunk, whose payload must fit in what is left.
     pub fn chunk(&mut self) -> Result<ChunkRef<'a>> {
-        let offset = self.offset();
-        let type_id = self.u32()?;
-        let size = self.u32()? as usize;
-        let library_id = LibraryId(self.u32()?);
-        if size > self.remaining() {
+        let c = self.chunk_clipped()?;
+        if c.missing > 0 {
             return Err(Error::new(
-                offset,
-                ErrorKind::Truncated {
-                    needed: (size - self.remaining()) as u64,
-                },
+                c.offset,
+                ErrorKind::Truncated { needed: c.missing },
             ));
         }
-        let payload_offset = self.offset();
-        let payload = self.bytes(size)?;
-        Ok(ChunkRef {
-            type_id,
-            library_id,
-            payload,
-            offset,
-            payload_offset,
-            missing: 0,
-        })
+        Ok(c)
     }
 
     /// Like [`Reader::chunk`], but a chunk whose payload overruns what is left is returned
