@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod anim;
 mod check;
 mod convert;
+mod export;
 mod info;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
@@ -44,6 +45,11 @@ enum Command {
         #[command(subcommand)]
         command: anim::AnimCommand,
     },
+    /// Export a file in another format (`export gltf`: a clump as binary glTF).
+    Export {
+        #[command(subcommand)]
+        command: export::ExportCommand,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -62,6 +68,7 @@ fn main() -> ExitCode {
         Command::Info { file, sample, json } => info::run(file.as_deref(), sample, json),
         Command::Check { file } => return check::run(&file),
         Command::Anim { command } => anim::run(command),
+        Command::Export { command } => export::run(command),
         Command::Convert {
             input,
             output,
