@@ -807,3 +807,136 @@ fn bad_input_exits_1() {
     let usage = rwkit(&["export", "gltf"]);
     assert_ne!(usage.status.code(), Some(0));
 }
+
+/// Every clump of the corpus exports, and the validator finds no errors in any of them.
+#[test]
+fn every_corpus_clump_exports_and_validates() {
+    let Some(root) = corpus() else { return };
+    let mut stack = vec![root];
+    let mut clumps = Vec::new();
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("dff")) {
+                clumps.push(p);
+            }
+        }
+    }
+    clumps.sort();
+    assert!(clumps.len() >= 30, "{} clumps", clumps.len());
+    let dir = out_dir().join("all");
+    std::fs::create_dir_all(&dir).unwrap();
+    let files: Vec<PathBuf> = clumps
+        .iter()
+        .enumerate()
+        .map(|(i, dff)| {
+            let out = dir.join(format!("{i}.glb"));
+            export(dff, &[], &[], &out);
+            parse_glb(&std::fs::read(&out).unwrap());
+            out
+        })
+        .collect();
+    if let Some(report) = validate(&files) {
+        assert_no_errors(&report);
+    }
+}
+
+/// A small deterministic generator (xorshift64*) for the mutation test.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// `bytes` with a few bytes overwritten, or cut short.
+fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    if rng.below(8) == 0 {
+        b.truncate(rng.below(b.len()));
+        return b;
+    }
+    for _ in 0..=rng.below(8) {
+        let i = rng.below(b.len());
+        b[i] = rng.next() as u8;
+    }
+    b
+}
+
+/// Damaged clumps and animations never crash the exporter (exit 0 or 1), and whatever it
+/// still exports passes the validator without errors.
+#[test]
+fn damaged_input_exits_0_or_1_and_exports_stay_valid() {
+    let dir = out_dir().join("damaged");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut sources: Vec<(Vec<u8>, Option<(PathBuf, Vec<u8>)>, usize)> = vec![(
+        rw_core::sample::cube_clump_bytes(&Engine::default()).unwrap(),
+        None,
+        100,
+    )];
+    if let Some(root) = corpus() {
+        let read = |p: &str| std::fs::read(root.join(p)).unwrap();
+        sources.push((read("gta/wuzimu.dff"), None, 100));
+        sources.push((
+            read("rwsdk37/examples/hanim2/models/base.dff"),
+            Some((
+                root.join("rwsdk37/examples/hanim2/models/base.anm"),
+                read("rwsdk37/examples/hanim2/models/base.anm"),
+            )),
+            40,
+        ));
+    }
+    let mut rng = Rng(0x5EED_1234_ABCD_0001);
+    let mut exported = Vec::new();
+    for (s, (dff, anim, runs)) in sources.iter().enumerate() {
+        for run in 0..*runs {
+            let input = dir.join(format!("{s}-{run}.dff"));
+            let anm = dir.join(format!("{s}-{run}.anm"));
+            let out = dir.join(format!("{s}-{run}.glb"));
+            // With an animation, damage the clump or the animation.
+            let damage_anim = anim.is_some() && rng.below(2) == 0;
+            let dff_bytes = if damage_anim {
+                dff.clone()
+            } else {
+                mutate(dff, &mut rng)
+            };
+            std::fs::write(&input, dff_bytes).unwrap();
+            let mut args = vec!["export", "gltf", input.to_str().unwrap()];
+            if let Some((_, bytes)) = anim {
+                let b = if damage_anim {
+                    mutate(bytes, &mut rng)
+                } else {
+                    bytes.clone()
+                };
+                std::fs::write(&anm, b).unwrap();
+                args.extend(["--anim", anm.to_str().unwrap()]);
+            }
+            args.extend(["-o", out.to_str().unwrap()]);
+            let r = rwkit(&args);
+            let code = r.status.code();
+            assert!(
+                matches!(code, Some(0 | 1)),
+                "{}: exit {code:?}: {}",
+                input.display(),
+                String::from_utf8_lossy(&r.stderr)
+            );
+            if code == Some(0) {
+                exported.push(out);
+            }
+        }
+    }
+    assert!(!exported.is_empty());
+    if let Some(report) = validate(&exported) {
+        assert_no_errors(&report);
+    }
+}

@@ -985,7 +985,8 @@ fn set_transform(node: &mut json::Node, m: &RwMatrix) -> bool {
 
 /// The translation, rotation (unit) and scale of a RenderWare matrix; the rotation is the
 /// nearest one for a matrix with shear, the identity when an axis has no length, and a
-/// mirroring matrix gets a negative x scale. `None` for non-finite matrices.
+/// mirroring matrix gets a negative x scale. `None` for non-finite matrices (and for axes too
+/// long for an `f32` length).
 pub fn decompose(m: &RwMatrix) -> Option<(Vec3, Quat, Vec3)> {
     if ![m.right, m.up, m.at, m.pos].iter().all(|v| v.is_finite()) {
         return None;
@@ -1005,7 +1006,8 @@ pub fn decompose(m: &RwMatrix) -> Option<(Vec3, Quat, Vec3)> {
     } else {
         Quat::IDENTITY
     };
-    Some((m.pos, r, s))
+    // Finite elements can still overflow a length.
+    (s.is_finite() && r.is_finite()).then_some((m.pos, r, s))
 }
 
 /// Whether glTF node `a` is `b` or one of its ancestors.
@@ -1222,6 +1224,8 @@ mod tests {
         assert!(decompose(&RwMatrix::new(Vec3::NAN, Vec3::Y, Vec3::Z, Vec3::ZERO)).is_none());
         let (_, r0, _) = decompose(&RwMatrix::scaling(Vec3::ZERO)).unwrap();
         assert_eq!(r0, Quat::IDENTITY);
+        let huge = Vec3::splat(3e38);
+        assert!(decompose(&RwMatrix::new(huge, Vec3::Y, Vec3::Z, Vec3::ZERO)).is_none());
         // A mirror keeps its handedness in the scale.
         let (_, r, s) = decompose(&RwMatrix::scaling(Vec3::new(-1.0, 1.0, 1.0))).unwrap();
         assert!((r * (s * p) - Vec3::new(-0.5, -1.0, 2.0)).length() < 1e-6);

@@ -116,8 +116,12 @@ pub fn sanitize(track: &[TrackKey]) -> Vec<TrackKey> {
                 time = next_up(p.time);
             }
         }
-        let mut rotation = if k.rotation.is_finite() && k.rotation.length_squared() > 1e-12 {
-            k.rotation.normalize()
+        // In f64: the squared length of finite components can overflow an f32.
+        let q = k.rotation.to_array().map(f64::from);
+        let len = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let mut rotation = if len.is_finite() && len > 1e-6 {
+            let [x, y, z, w] = q.map(|c| (c / len) as f32);
+            Quat::from_xyzw(x, y, z, w)
         } else {
             prev.map_or(Quat::IDENTITY, |p| p.rotation)
         };
@@ -233,7 +237,10 @@ mod tests {
             key(0.0, -q),
             key(0.0, Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)),
             key(f32::NAN, q),
+            key(2.0, Quat::from_xyzw(3e38, 3e38, 0.0, 0.0)),
         ]);
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        assert!((t[4].rotation - Quat::from_xyzw(h, h, 0.0, 0.0)).length() < 1e-6);
         assert_eq!(t[0].time, 0.0);
         assert!(t.windows(2).all(|w| w[0].time < w[1].time));
         assert!((t[0].rotation.length() - 1.0).abs() < 1e-6);
