@@ -879,7 +879,9 @@ fn mutate(bytes: &[u8], rng: &mut Rng) -> Vec<u8> {
 fn damaged_input_exits_0_or_1_and_exports_stay_valid() {
     let dir = out_dir().join("damaged");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut sources: Vec<(Vec<u8>, Option<(PathBuf, Vec<u8>)>, usize)> = vec![(
+    // (clump, animation, number of runs)
+    type Source = (Vec<u8>, Option<Vec<u8>>, usize);
+    let mut sources: Vec<Source> = vec![(
         rw_core::sample::cube_clump_bytes(&Engine::default()).unwrap(),
         None,
         100,
@@ -889,10 +891,7 @@ fn damaged_input_exits_0_or_1_and_exports_stay_valid() {
         sources.push((read("gta/wuzimu.dff"), None, 100));
         sources.push((
             read("rwsdk37/examples/hanim2/models/base.dff"),
-            Some((
-                root.join("rwsdk37/examples/hanim2/models/base.anm"),
-                read("rwsdk37/examples/hanim2/models/base.anm"),
-            )),
+            Some(read("rwsdk37/examples/hanim2/models/base.anm")),
             40,
         ));
     }
@@ -912,7 +911,7 @@ fn damaged_input_exits_0_or_1_and_exports_stay_valid() {
             };
             std::fs::write(&input, dff_bytes).unwrap();
             let mut args = vec!["export", "gltf", input.to_str().unwrap()];
-            if let Some((_, bytes)) = anim {
+            if let Some(bytes) = anim {
                 let b = if damage_anim {
                     mutate(bytes, &mut rng)
                 } else {
