@@ -96,13 +96,19 @@ const CASES: &[Case] = &[
         name: "wuzimu",
         dff: "gta/wuzimu.dff",
         anims: &[],
+        args: &[],
+    },
+    Case {
+        name: "wuzimu-zup",
+        dff: "gta/wuzimu.dff",
+        anims: &[],
         args: &["--up", "z"],
     },
     Case {
         name: "cube",
         dff: "rwsdk37/examples/Tutorials/Tutorial2/models/cube.dff",
         anims: &[],
-        args: &[],
+        args: &["--up", "z"],
     },
     Case {
         name: "sphere",

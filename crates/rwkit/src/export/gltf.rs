@@ -69,7 +69,8 @@ pub enum UpAxis {
     /// +Y (RenderWare's SDK examples, and glTF): coordinates are kept.
     #[default]
     Y,
-    /// +Z (GTA and most DCC exports for it): a root node rotates −90° about X.
+    /// +Z (GTA's world, vehicles and buildings): a root node rotates −90° about X. (GTA's
+    /// skinned peds need no turn: their frames' bind pose already stands them along +Y.)
     Z,
 }
 

@@ -32,8 +32,8 @@ pub enum ExportCommand {
         /// clump is used too); repeatable.
         #[arg(long = "txd", value_name = "TXD")]
         txds: Vec<PathBuf>,
-        /// The clump's up axis: y keeps the coordinates, z (GTA) adds a root node turning
-        /// Z-up into glTF's Y-up.
+        /// The clump's up axis: y keeps the coordinates, z (GTA's world, vehicles and
+        /// buildings) adds a root node turning Z-up into glTF's Y-up.
         #[arg(long, value_enum, default_value = "y")]
         up: gltf::UpAxis,
     },
