@@ -50,11 +50,13 @@ pub fn conjugate(q: Quat) -> Quat {
 }
 
 /// `RtQuatNegate(out, q)`: the additive inverse `(−imag, −real)`.
+#[inline]
 pub fn negate(q: Quat) -> Quat {
     Quat::from_xyzw(-q.x, -q.y, -q.z, -q.w)
 }
 
 /// `RtQuatAdd(out, a, b)`: `a + b`.
+#[inline]
 pub fn add(a: Quat, b: Quat) -> Quat {
     Quat::from_xyzw(a.x + b.x, a.y + b.y, a.z + b.z, a.w + b.w)
 }
@@ -86,11 +88,13 @@ pub fn decrement_real_part(q: Quat, s: f32) -> Quat {
 }
 
 /// `RtQuatScale(out, q, s)`: `(s·imag, s·real)`.
+#[inline]
 pub fn scale(q: Quat, s: f32) -> Quat {
     Quat::from_xyzw(q.x * s, q.y * s, q.z * s, q.w * s)
 }
 
 /// The 4D dot product `a·b` of two `RtQuat`s (`RtQuatSetupSlerpCache`'s cosine).
+#[inline]
 pub fn dot(a: Quat, b: Quat) -> f32 {
     a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w
 }

@@ -80,6 +80,7 @@ impl InterpFrame for HAnimInterpFrame {
 /// `RpHAnimKeyFrameBlend`): translations linearly, rotations
 /// spherically along the shorter arc (the second rotation is negated when the 4D dot product
 /// is negative), linearly when `cos θ ≥ 1 − 0.001`; no renormalisation.
+#[inline]
 pub fn blend_rotation_translation(
     q1: Quat,
     t1: Vec3,
@@ -110,6 +111,7 @@ pub fn blend_rotation_translation(
 
 /// The interpolation parameter `RpHAnimKeyFrameInterpolate` uses for a keyframe pair at `time`:
 /// `(time − t1) / (t2 − t1)`, 1 for a pair of keyframes at the same time (§8-A38).
+#[inline]
 pub fn pair_alpha(t1: f32, t2: f32, time: f32) -> f32 {
     let d = t2 - t1;
     if d == 0.0 {
@@ -120,6 +122,7 @@ pub fn pair_alpha(t1: f32, t2: f32, time: f32) -> f32 {
 }
 
 /// `RpHAnimKeyFrameInterpolate(out, k1, k2, time, customData)`.
+#[inline]
 pub fn interpolate(k1: &HAnimKeyFrame, k2: &HAnimKeyFrame, time: f32) -> HAnimInterpFrame {
     let alpha = pair_alpha(k1.time, k2.time, time);
     blend_rotation_translation(k1.data.q, k1.data.t, k2.data.q, k2.data.t, alpha)
@@ -148,6 +151,7 @@ pub fn mul_recip(key: &mut StdKey, start: &HAnimInterpFrame) {
 }
 
 /// `RpHAnimKeyFrameApply(matrix, frame)`: `UnitConvertToMatrix(q)` with `pos = t`.
+#[inline]
 pub fn apply(frame: &HAnimInterpFrame) -> RwMatrix {
     let mut m = quat::unit_convert_to_matrix(frame.q);
     m.pos = frame.t;
@@ -186,6 +190,7 @@ impl Scheme for StdKeyScheme {
         blend(in1, in2, alpha)
     }
 
+    #[inline]
     fn interpolate(
         &self,
         k1: &HAnimKeyFrame,

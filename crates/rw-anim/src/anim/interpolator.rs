@@ -368,11 +368,15 @@ impl<F: InterpFrame> Interpolator<F> {
         if dt == 0.0 {
             return Ok(());
         }
-        let anim = self.playing("RtAnimInterpolatorAddAnimTime")?;
         let cb_time = self.anim_callback_time;
+        // Borrows the animation (no reference count traffic): the state is a separate field.
+        let anim = self
+            .anim
+            .as_deref()
+            .ok_or_else(|| Error::usage("RtAnimInterpolatorAddAnimTime: no current animation"))?;
         let (triggered, looped) = match anim.as_any().downcast_ref::<Animation<S>>() {
             Some(a) => self.state.add(a, dt, cb_time),
-            None => self.state.add(&*anim, dt, cb_time),
+            None => self.state.add(anim, dt, cb_time),
         };
         self.fire(triggered, looped);
         Ok(())

@@ -99,11 +99,13 @@ impl<F: InterpFrame> PlayState<F> {
             if anim.key_time(p as usize) > t {
                 break;
             }
-            let start = self.last_node + 1;
-            let Some(m) = (0..n)
-                .map(|k| (start + k) % n)
-                .find(|&m| self.pairs[m][1] == p)
-            else {
+            // The search starts after the last node updated and wraps around.
+            let start = if self.last_node + 1 >= n {
+                0
+            } else {
+                self.last_node + 1
+            };
+            let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
                 break;
             };
             self.pairs[m] = [p, next as u32];

@@ -3,15 +3,17 @@
 //! update from local poses, sub-hierarchies sharing their parent's matrix array, and the HAnim
 //! frame extension (frame IDs and the streamed hierarchy, plugin chunk 0x11E).
 //!
-//! Keyframe interpolation is not here: [`Hierarchy::update_matrices`] takes the local
-//! transform of every node (what `RpHAnimHierarchyUpdateMatrices` gets from the interpolated
-//! keyframes of `hierarchy->currentAnim` through the scheme's apply callback) as input.
+//! Playback is in [`HierarchyAnim`] (`hierarchy->currentAnim` and the `RpHAnimHierarchy…`
+//! animation functions): its `update_matrices` drives the matrix update from the interpolated
+//! keyframes through the pure [`PoseJob`]. [`Hierarchy::update_matrices`] takes the local
+//! transform of every node directly.
 //!
 //! A hierarchy read from a clump lives in the extension of the frame that carries it (the
 //! root bone's frame, [`frame_get_hierarchy`]); an application may also own hierarchies itself
 //! ([`Hierarchy::create`], [`Hierarchy::create_from_hierarchy`]) and give them a frame with
 //! [`Hierarchy::set_parent_frame`] or [`frame_set_hierarchy`].
 
+mod anim;
 mod frame;
 mod stream;
 mod sub;
@@ -22,6 +24,7 @@ use rw_core::error::{Error, Result};
 use rw_core::frame::{FrameId, Frames};
 use rw_core::types::{RwMatrix, MATRIX_TYPE_ORTHONORMAL};
 
+pub use anim::{HAnimInterpolator, HierarchyAnim, PoseJob};
 pub use frame::{
     clump_find_hierarchy, clump_get_hierarchy, frame_get_hierarchy, frame_get_hierarchy_mut,
     frame_get_id, frame_set_hierarchy, frame_set_id, with_frame_hierarchy, HAnimFrame,
