@@ -10,6 +10,7 @@ mod anim;
 mod check;
 mod convert;
 mod info;
+mod pose;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
 #[derive(Parser)]
@@ -44,6 +45,20 @@ enum Command {
         #[command(subcommand)]
         command: anim::AnimCommand,
     },
+    /// Pose a clump's HAnim hierarchy with an animation at a time: each node's ID, index and
+    /// world matrix, in hierarchy order.
+    Pose {
+        /// The clump (`.dff`) with the hierarchy.
+        clump: PathBuf,
+        /// The animation (`.anm`), one track per node.
+        anim: PathBuf,
+        /// The time in seconds (wraps into the animation's duration).
+        #[arg(long, allow_negative_numbers = true)]
+        time: f32,
+        /// Print JSON: {"nodes":[{"id","index","matrix":[16 numbers, rows right/up/at/pos]}]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -62,6 +77,12 @@ fn main() -> ExitCode {
         Command::Info { file, sample, json } => info::run(file.as_deref(), sample, json),
         Command::Check { file } => return check::run(&file),
         Command::Anim { command } => anim::run(command),
+        Command::Pose {
+            clump,
+            anim,
+            time,
+            json,
+        } => pose::run(&clump, &anim, time, json),
         Command::Convert {
             input,
             output,
