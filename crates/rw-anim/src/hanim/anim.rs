@@ -524,7 +524,12 @@ impl HierarchyAnim {
 
     fn check_nodes(&self, nodes: &[NodeInfo], what: &str) -> Result<()> {
         let f = self.job.node_flags();
-        if nodes.len() != f.len() || nodes.iter().zip(f).any(|(n, &f)| n.flags != f) {
+        // Branch-free over the nodes (every update runs this).
+        let differ = nodes
+            .iter()
+            .zip(f)
+            .fold(0u32, |acc, (n, &f)| acc | (n.flags ^ f));
+        if nodes.len() != f.len() || differ != 0 {
             return Err(Error::usage(format!(
                 "{what}: the animation was made for another hierarchy ({} nodes, here {})",
                 f.len(),
