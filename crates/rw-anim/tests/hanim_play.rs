@@ -16,7 +16,8 @@
 //!   `clump.anm` and `bothalf.anm` are the same bytes. `lleg.anm` and `rleg.anm` (7 tracks)
 //!   fit the sub-hierarchies at bone IDs 1023 and 1077 and start in their bind pose (2001
 //!   excepted); `clump.anm`'s leg tracks are exactly theirs, `tophalf.anm`'s are not.
-//! * hanim1's `anim1.anm` and hanim4's animations do not start in the bind pose.
+//! * hanim1's `anim1.anm` and hanim4's animations do not start in the bind pose
+//!   (`uncompressed.anm` is the same bytes as `anim1.anm`).
 //! * hanim4's compressed animation decodes to the uncompressed one within the half-float
 //!   quantisation (2⁻¹² per quaternion component, scalar·2⁻¹² per translation component), and
 //!   the world matrices stay within that error propagated down the hierarchy.
@@ -1011,6 +1012,10 @@ fn corpus_time_zero_and_the_bind_pose() {
     };
     assert!(same("clump.anm", "bothalf.anm"));
     assert!(!same("clump.anm", "tophalf.anm"));
+    assert_eq!(
+        std::fs::read(root.join(format!("{EXAMPLES}/hanim1/models/anim1.anm"))).unwrap(),
+        std::fs::read(root.join(format!("{EXAMPLES}/hanim4/models/uncompressed.anm"))).unwrap()
+    );
     // Animations that do not start in the bind pose.
     let mut r = rig(&root, &format!("{EXAMPLES}/hanim1/models/clump.dff"), &e);
     let ltms = r.bind_ltms();

@@ -171,18 +171,19 @@ impl PoseJob {
         })
     }
 
-    /// A job for the nodes of `hierarchy` (`RpHAnimHierarchyUpdateMatrices`' topology).
+    /// A job for the nodes of `hierarchy` (the topology `RpHAnimHierarchyUpdateMatrices`
+    /// walks).
     pub fn for_hierarchy(hierarchy: &Hierarchy) -> Result<PoseJob> {
         let f: Vec<u32> = hierarchy.nodes().iter().map(|n| n.flags).collect();
         PoseJob::new(&f)
     }
 
-    /// The number of nodes.
+    /// The number of nodes (`numNodes` of the hierarchy or sub-hierarchy).
     pub fn num_nodes(&self) -> usize {
         self.parents.len()
     }
 
-    /// The push/pop flags the job was made for.
+    /// The push/pop flags the job was made for (`pNodeInfo[i].flags`).
     pub fn node_flags(&self) -> &[u32] {
         &self.node_flags
     }
@@ -252,13 +253,16 @@ impl PoseJob {
         }
     }
 
-    /// The world matrix of node `i` from the last [`PoseJob::run`] (identity before).
+    /// The world matrix of node `i` from the last [`PoseJob::run`] (what
+    /// `RpHAnimHierarchyGetMatrixArray` holds after `RpHAnimHierarchyUpdateMatrices`; identity
+    /// before the first run).
     pub fn world_matrix(&self, i: usize) -> Option<RwMatrix> {
         self.world().get(i).map(|w| to_rw(w, self.world_flags))
     }
 
-    /// The world transforms of the last [`PoseJob::run`] as glam affine transforms (columns
-    /// right, up, at; translation pos, see [`RwMatrix::to_affine`]).
+    /// The world transforms of the last [`PoseJob::run`] (the matrix array of
+    /// `RpHAnimHierarchyUpdateMatrices`) as glam affine transforms (columns right, up, at;
+    /// translation pos, see [`RwMatrix::to_affine`]).
     pub fn world(&self) -> &[Affine3A] {
         &self.world[..self.parents.len()]
     }
@@ -355,7 +359,8 @@ impl HierarchyAnim {
         &mut self.interp
     }
 
-    /// The pose job (the local and world matrices of the last update).
+    /// The pose job of `RpHAnimHierarchyUpdateMatrices` (the world matrices of the last
+    /// update).
     pub fn job(&self) -> &PoseJob {
         &self.job
     }
