@@ -88,7 +88,9 @@ pub fn blend_rotation_translation(
     t2: Vec3,
     alpha: f32,
 ) -> HAnimInterpFrame {
-    let t = t1 + (t2 - t1) * alpha;
+    // In SIMD lanes: the same operations per component as `t1 + (t2 - t1) * alpha`.
+    let (a1, a2) = (glam::Vec3A::from(t1), glam::Vec3A::from(t2));
+    let t = Vec3::from(a1 + (a2 - a1) * alpha);
     let mut c = quat::dot(q1, q2);
     let mut q2 = q2;
     if c < 0.0 {
