@@ -80,6 +80,7 @@ impl InterpFrame for HAnimInterpFrame {
 /// `RpHAnimKeyFrameBlend`): translations linearly, rotations
 /// spherically along the shorter arc (the second rotation is negated when the 4D dot product
 /// is negative), linearly when `cos θ ≥ 1 − 0.001`; no renormalisation.
+#[inline]
 pub fn blend_rotation_translation(
     q1: Quat,
     t1: Vec3,
@@ -87,7 +88,9 @@ pub fn blend_rotation_translation(
     t2: Vec3,
     alpha: f32,
 ) -> HAnimInterpFrame {
-    let t = t1 + (t2 - t1) * alpha;
+    // In SIMD lanes: the same operations per component as `t1 + (t2 - t1) * alpha`.
+    let (a1, a2) = (glam::Vec3A::from(t1), glam::Vec3A::from(t2));
+    let t = Vec3::from(a1 + (a2 - a1) * alpha);
     let mut c = quat::dot(q1, q2);
     let mut q2 = q2;
     if c < 0.0 {
@@ -110,6 +113,7 @@ pub fn blend_rotation_translation(
 
 /// The interpolation parameter `RpHAnimKeyFrameInterpolate` uses for a keyframe pair at `time`:
 /// `(time − t1) / (t2 − t1)`, 1 for a pair of keyframes at the same time (§8-A38).
+#[inline]
 pub fn pair_alpha(t1: f32, t2: f32, time: f32) -> f32 {
     let d = t2 - t1;
     if d == 0.0 {
@@ -120,6 +124,7 @@ pub fn pair_alpha(t1: f32, t2: f32, time: f32) -> f32 {
 }
 
 /// `RpHAnimKeyFrameInterpolate(out, k1, k2, time, customData)`.
+#[inline]
 pub fn interpolate(k1: &HAnimKeyFrame, k2: &HAnimKeyFrame, time: f32) -> HAnimInterpFrame {
     let alpha = pair_alpha(k1.time, k2.time, time);
     blend_rotation_translation(k1.data.q, k1.data.t, k2.data.q, k2.data.t, alpha)
@@ -148,6 +153,7 @@ pub fn mul_recip(key: &mut StdKey, start: &HAnimInterpFrame) {
 }
 
 /// `RpHAnimKeyFrameApply(matrix, frame)`: `UnitConvertToMatrix(q)` with `pos = t`.
+#[inline]
 pub fn apply(frame: &HAnimInterpFrame) -> RwMatrix {
     let mut m = quat::unit_convert_to_matrix(frame.q);
     m.pos = frame.t;
@@ -186,6 +192,7 @@ impl Scheme for StdKeyScheme {
         blend(in1, in2, alpha)
     }
 
+    #[inline]
     fn interpolate(
         &self,
         k1: &HAnimKeyFrame,

@@ -11,6 +11,7 @@ mod check;
 mod convert;
 mod export;
 mod info;
+mod pose;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
 #[derive(Parser)]
@@ -50,6 +51,20 @@ enum Command {
         #[command(subcommand)]
         command: export::ExportCommand,
     },
+    /// Pose a clump's HAnim hierarchy with an animation at a time: each node's ID, index and
+    /// world matrix, in hierarchy order.
+    Pose {
+        /// The clump (`.dff`) with the hierarchy.
+        clump: PathBuf,
+        /// The animation (`.anm`), one track per node.
+        anim: PathBuf,
+        /// The time in seconds (wraps into the animation's duration).
+        #[arg(long, allow_negative_numbers = true)]
+        time: f32,
+        /// Print JSON: {"nodes":[{"id","index","matrix":[16 numbers, rows right/up/at/pos]}]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -69,6 +84,12 @@ fn main() -> ExitCode {
         Command::Check { file } => return check::run(&file),
         Command::Anim { command } => anim::run(command),
         Command::Export { command } => export::run(command),
+        Command::Pose {
+            clump,
+            anim,
+            time,
+            json,
+        } => pose::run(&clump, &anim, time, json),
         Command::Convert {
             input,
             output,
