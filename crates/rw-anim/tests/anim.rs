@@ -156,19 +156,7 @@ fn glam_blend(a: &Frame, b: &Frame, alpha: f32) -> Frame {
 }
 
 fn corpus_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("RWKIT_CORPUS") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "!!! SKIPPED: conformance corpus not found at {} (set RWKIT_CORPUS) !!!",
-            dir.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 fn find_anm(dir: &Path, out: &mut Vec<PathBuf>) {

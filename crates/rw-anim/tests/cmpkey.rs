@@ -35,19 +35,7 @@ fn assert_same_rotation(a: Quat, b: Quat, eps: f32) {
 }
 
 fn corpus_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("RWKIT_CORPUS") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "!!! SKIPPED: conformance corpus not found at {} (set RWKIT_CORPUS) !!!",
-            dir.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 /// §7-38 / R-CK-1, R-CK-2: every row of the spec's table, both ways; the relative error on

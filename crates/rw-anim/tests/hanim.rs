@@ -17,28 +17,7 @@ use rw_core::types::{RwMatrix, V3d};
 use rw_core::{Engine, Object, RwFile};
 
 fn corpus() -> Option<PathBuf> {
-    let p = match std::env::var_os("RWKIT_CORPUS") {
-        Some(v) => {
-            let p = PathBuf::from(v);
-            if p.is_relative() {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                    .join("../..")
-                    .join(p)
-            } else {
-                p
-            }
-        }
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!(
-            "\n*** SKIPPED: RenderWare corpus not found at {} (set RWKIT_CORPUS) ***\n",
-            p.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 const CLUMPS: [&str; 5] = [

@@ -25,28 +25,7 @@ use rw_core::{Engine, Object, RwFile};
 /// The corpus folder: `$RWKIT_CORPUS`, else `../../../shared/corpus` from this crate; `None`
 /// (with a loud notice) when absent.
 fn corpus() -> Option<PathBuf> {
-    let p = match std::env::var_os("RWKIT_CORPUS") {
-        Some(v) => {
-            let p = PathBuf::from(v);
-            if p.is_relative() {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                    .join("../..")
-                    .join(p)
-            } else {
-                p
-            }
-        }
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!(
-            "\n*** SKIPPED: RenderWare corpus not found at {} (set RWKIT_CORPUS) ***\n",
-            p.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 /// The corpus clumps with skins, and their skinned geometry counts.

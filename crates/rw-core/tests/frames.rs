@@ -293,23 +293,7 @@ fn at_33_frustum_test_sphere() {
 // Corpus: frame lists (L-6) read by a minimal parser.
 
 fn corpus() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("RWKIT_CORPUS") {
-        let p = PathBuf::from(p);
-        // A relative path is relative to the project root (where CI runs), not to the
-        // package directory cargo runs the test in.
-        return Some(if p.is_relative() {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-        } else {
-            p
-        });
-    }
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: corpus not found (set RWKIT_CORPUS)");
-        None
-    }
+    rw_corpus::root()
 }
 
 fn u32_at(b: &[u8], off: usize) -> u32 {

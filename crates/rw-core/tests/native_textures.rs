@@ -12,25 +12,7 @@ use rw_core::raster::Raster;
 use rw_core::stream::LibraryId;
 
 fn corpus() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("RWKIT_CORPUS") {
-        let p = PathBuf::from(p);
-        // A relative path is relative to the project root (where CI runs), not to the
-        // package directory cargo runs the test in.
-        return Some(if p.is_relative() {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("../..")
-                .join(p)
-        } else {
-            p
-        });
-    }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: corpus not found (set RWKIT_CORPUS)");
-        None
-    }
+    rw_corpus::root()
 }
 
 /// A chunk header: type, payload size, library stamp; payload offset.

@@ -12,40 +12,11 @@ fn rwkit(args: &[&str]) -> Output {
 }
 
 fn corpus() -> Option<PathBuf> {
-    let p = match std::env::var_os("RWKIT_CORPUS") {
-        Some(v) if Path::new(&v).is_absolute() => PathBuf::from(v),
-        Some(v) => Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(v),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!(
-            "\n*** SKIPPED: RenderWare corpus not found at {} ***\n",
-            p.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 fn corpus_files(root: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if matches!(
-                p.extension().and_then(|x| x.to_str()),
-                Some("dff" | "bsp" | "anm" | "uva" | "dma" | "txd")
-            ) {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
+    rw_corpus::files(root)
 }
 
 fn tmp(name: &str) -> PathBuf {

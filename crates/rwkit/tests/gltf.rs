@@ -32,20 +32,7 @@ fn rwkit(args: &[&str]) -> Output {
 /// The corpus folder (`RWKIT_CORPUS`, relative to the project root, else
 /// `../shared/corpus`), or `None` with a loud notice.
 fn corpus() -> Option<PathBuf> {
-    let p = match std::env::var_os("RWKIT_CORPUS") {
-        Some(v) if Path::new(&v).is_absolute() => PathBuf::from(v),
-        Some(v) => Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(v),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!(
-            "\n*** SKIPPED: RenderWare corpus not found at {} (set RWKIT_CORPUS) ***\n",
-            p.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 /// A scratch folder of this test run.

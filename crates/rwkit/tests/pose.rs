@@ -25,20 +25,7 @@ fn rwkit(args: &[&str]) -> Output {
 }
 
 fn corpus() -> Option<PathBuf> {
-    let p = match std::env::var_os("RWKIT_CORPUS") {
-        Some(v) if Path::new(&v).is_absolute() => PathBuf::from(v),
-        Some(v) => Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(v),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus"),
-    };
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!(
-            "\n*** SKIPPED: RenderWare corpus not found at {} ***\n",
-            p.display()
-        );
-        None
-    }
+    rw_corpus::root()
 }
 
 fn tmp(name: &str) -> PathBuf {
