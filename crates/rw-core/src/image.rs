@@ -346,29 +346,6 @@ fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| io_error(path, e))
 }
 
-/// Writes `bytes` to a temporary file next to `path`, then renames it over `path`.
-fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let file = path
-        .file_name()
-        .ok_or_else(|| io_error(path, "no file name"))?;
-    let mut tmp_name = OsString::from(".");
-    tmp_name.push(file);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_error(&tmp, e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_error(path, e)
-    })
-}
-
 /// The extension of `path` (without the dot), if any.
 fn extension(path: &Path) -> Option<&str> {
     path.extension().and_then(|e| e.to_str())
@@ -441,7 +418,7 @@ impl ImageFormats {
             .and_then(|f| f.write)
             .ok_or_else(|| io_error(path, format!("no image writer for .{ext}")))?;
         let bytes = writer(image)?;
-        write_file_atomic(path, &bytes)
+        crate::file::write_file_atomically(path, &bytes)
     }
 }
 

@@ -325,10 +325,10 @@ impl<S: Scheme> Animation<S> {
         w.into_bytes()
     }
 
-    /// `RtAnimAnimationWrite(anim, filename)`: writes an `.anm` file.
+    /// `RtAnimAnimationWrite(anim, filename)`: writes an `.anm` file (through a temporary file
+    /// renamed into place).
     pub fn write_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        std::fs::write(path, self.to_bytes())?;
-        Ok(())
+        rw_core::file::write_file_atomically(path.as_ref(), &self.to_bytes())
     }
 
     /// `RtAnimAnimationStreamRead` for a known scheme: reads a 0x1B chunk. The version must be
@@ -618,8 +618,7 @@ impl AnyAnimation {
 
     /// `RtAnimAnimationWrite(anim, filename)`.
     pub fn write_file(&self, path: impl AsRef<Path>) -> Result<()> {
-        std::fs::write(path, self.to_bytes())?;
-        Ok(())
+        rw_core::file::write_file_atomically(path.as_ref(), &self.to_bytes())
     }
 
     /// The typed `RtAnimAnimation`, if the scheme is `S`.
