@@ -1,0 +1,20 @@
+//! # rw-fx — RenderWare Graphics material effects in Rust
+//!
+//! User Guide Volume II, chapters 19 and 22, on rw-core's streams and plugin registry and
+//! rw-anim's RtAnim:
+//!
+//! - [`matfx`]: RpMatFX's material data (bump map, environment map, dual pass, UV transform
+//!   and their combinations), the per-atomic and per-world-sector enable flags, and the
+//!   stream codecs of plugin 0x120 (`RpMatFXPluginAttach` = [`matfx::attach`]).
+//! - [`uvanim`]: RpUVAnim — UV animations as RtAnim animations of two keyframe schemes
+//!   (linear 0x1C0, parametric 0x1C1), their dictionaries (chunk 0x2B, `.uva`) and the
+//!   material extension (plugin 0x135) that plays up to eight of them per material and hands
+//!   the composed UV matrices to MatFX (`RpUVAnimPluginAttach` = [`uvanim::attach`]).
+//!
+//! Drawing is not done here: the data model is what a renderer reads.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod matfx;
+pub mod uvanim;
