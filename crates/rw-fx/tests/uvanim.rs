@@ -141,7 +141,10 @@ fn at_01_parse_lavawrld_uva() {
     assert_eq!(k3.time, 2.125);
     assert_eq!(k3.prev, Some(2));
     let d = k3.data;
-    assert_eq!((d.theta, d.s0, d.s1, d.skew, d.x), (0.0, 1.0, 1.0, 0.0, 0.0));
+    assert_eq!(
+        (d.theta, d.s0, d.s1, d.skew, d.x),
+        (0.0, 1.0, 1.0, 0.0, 0.0)
+    );
     assert!(close(d.y, 0.85, 1e-6), "{}", d.y);
     let ks = param_frames(lava);
     let want = [
@@ -166,7 +169,11 @@ fn at_01_parse_lavawrld_uva() {
     drop(entries);
     let w = Arc::downgrade(&s.entries(id)[0]);
     assert_eq!(w.strong_count(), 1, "refCount 1, held by the dictionary");
-    assert_eq!(s.dict_to_bytes(id).unwrap(), bytes, "byte-identical rewrite");
+    assert_eq!(
+        s.dict_to_bytes(id).unwrap(),
+        bytes,
+        "byte-identical rewrite"
+    );
 }
 
 /// AT-02: tunnel.uva's entries in order, their keyframe counts and chunk sizes (88 + 32·n);
@@ -205,7 +212,11 @@ fn at_02_parse_tunnel_uva() {
     // "Material #0": y 0 → 1.
     let m0 = param_frames(&entries[2]);
     assert_eq!((m0[0].data.y, m0[1].data.y), (0.0, 1.0));
-    assert_eq!(s.dict_to_bytes(id).unwrap(), bytes, "byte-identical rewrite");
+    assert_eq!(
+        s.dict_to_bytes(id).unwrap(),
+        bytes,
+        "byte-identical rewrite"
+    );
 }
 
 /// AT-04: with tunnel.uva current, tunnel.dff's material links slot 0 to "1 - Default";
@@ -222,7 +233,9 @@ fn at_04_link_on_load_tunnel_dff() {
     let bytes = corpus_file(&root, "tunnel.dff");
     let read = RwFile::read(&bytes, &e).unwrap();
     assert!(
-        read.diagnostics.iter().all(|d| !d.message.contains("not found")),
+        read.diagnostics
+            .iter()
+            .all(|d| !d.message.contains("not found")),
         "{:?}",
         read.diagnostics
     );
@@ -326,7 +339,11 @@ fn corpus_round_trips_with_typed_matfx_and_uvanim() {
             for m in mats {
                 for id in [0x120, 0x135] {
                     if m.extension.entry(id).is_some() {
-                        assert!(m.extension.raw(id).is_none(), "{} 0x{id:X} raw", p.display());
+                        assert!(
+                            m.extension.raw(id).is_none(),
+                            "{} 0x{id:X} raw",
+                            p.display()
+                        );
                         typed += 1;
                     }
                 }
@@ -355,14 +372,20 @@ fn at_03_dictionary_write() {
     let a = linear(
         "two",
         &[0],
-        vec![vec![(0.0, UvMatrix::IDENTITY), (1.0, UvMatrix::translation(1.0, 0.0))]],
+        vec![vec![
+            (0.0, UvMatrix::IDENTITY),
+            (1.0, UvMatrix::translation(1.0, 0.0)),
+        ]],
     );
     let b = linear(
         "four",
         &[0, 1],
         vec![
             vec![(0.0, UvMatrix::IDENTITY), (2.0, UvMatrix::scale(2.0, 2.0))],
-            vec![(0.0, UvMatrix::translation(0.0, 0.5)), (2.0, UvMatrix::IDENTITY)],
+            vec![
+                (0.0, UvMatrix::translation(0.0, 0.5)),
+                (2.0, UvMatrix::IDENTITY),
+            ],
         ],
     );
     let id = s.create_dict();
@@ -373,7 +396,11 @@ fn at_03_dictionary_write() {
     assert_eq!(u32::from_le_bytes(bytes[0..4].try_into().unwrap()), 0x2B);
     assert_eq!(size, 16 + (12 + 88 + 64) + (12 + 88 + 128));
     assert_eq!(bytes.len(), size + 12);
-    assert_eq!(u32::from_le_bytes(bytes[24..28].try_into().unwrap()), 2, "count");
+    assert_eq!(
+        u32::from_le_bytes(bytes[24..28].try_into().unwrap()),
+        2,
+        "count"
+    );
     // Previous indices of the first keyframes: entry 1 at 28 + 12 + 88, entry 2 after it.
     let prev = |entry_start: usize, k: usize| {
         let o = entry_start + 12 + 88 + 32 * k + 28;
@@ -570,9 +597,9 @@ fn at_06_placeholder_for_missing_animation() {
 
     let e2 = engine();
     let (mut back, diags) = read_material(&bytes, &e2);
-    assert!(diags
-        .iter()
-        .any(|d| d.message.contains("'missing' not found in current UV anim dictionary")));
+    assert!(diags.iter().any(|d| d
+        .message
+        .contains("'missing' not found in current UV anim dictionary")));
     assert_eq!(slot_anim_name(&back, 0).as_deref(), Some("missing"));
     with_slot_anim(&back, 0, |a| {
         assert_eq!(a.num_nodes(), Some(1));
@@ -587,7 +614,11 @@ fn at_06_placeholder_for_missing_animation() {
     uvanim::material_uv_anim_add_anim_time(&mut back, 0.3).unwrap();
     uvanim::material_uv_anim_apply_update(&mut back).unwrap();
     assert_eq!(data(&back).channel_matrix(0), Some(UvMatrix::IDENTITY));
-    assert_eq!(write_material(&back, &e2), bytes, "the name is written back");
+    assert_eq!(
+        write_material(&back, &e2),
+        bytes,
+        "the name is written back"
+    );
     let s = dict_schema(&e2).unwrap();
     let id = s.create_dict();
     s.set_current_dict(Some(id));
@@ -659,7 +690,10 @@ fn at_07_lava_scroll() {
 fn lava_material(root: &std::path::Path) -> Material {
     let e = engine();
     let id = load_uva(&e, &corpus_file(root, "lavawrld.uva"));
-    let lava = dict_schema(&e).unwrap().find_named_entry(id, "lava").unwrap();
+    let lava = dict_schema(&e)
+        .unwrap()
+        .find_named_entry(id, "lava")
+        .unwrap();
     let mut m = uv_material();
     uvanim::material_set_uv_anim(&mut m, &lava, 0).unwrap();
     m
@@ -687,7 +721,10 @@ fn at_09_param_pivot() {
     let Some(root) = corpus() else { return };
     let e = engine();
     let id = load_uva(&e, &corpus_file(&root, "tunnel.uva"));
-    let a = dict_schema(&e).unwrap().find_named_entry(id, "2 - Default").unwrap();
+    let a = dict_schema(&e)
+        .unwrap()
+        .find_named_entry(id, "2 - Default")
+        .unwrap();
     let mut m = uv_material();
     uvanim::material_set_uv_anim(&mut m, &a, 0).unwrap();
     uvanim::material_uv_anim_add_anim_time(&mut m, 1.0).unwrap();
@@ -697,9 +734,15 @@ fn at_09_param_pivot() {
     let (cx, cy) = p(0.5, 0.5);
     assert!(close(cx, 0.5, 1e-4) && close(cy, 0.5, 1e-4), "{cx} {cy}");
     let (x, y) = p(0.0, 0.0);
-    assert!(close(x, -0.147690, 1e-4) && close(y, -0.129851, 1e-4), "{x} {y}");
+    assert!(
+        close(x, -0.147690, 1e-4) && close(y, -0.129851, 1e-4),
+        "{x} {y}"
+    );
     let (x, y) = p(1.0, 0.0);
-    assert!(close(x, 1.129851, 1e-4) && close(y, -0.147690, 1e-4), "{x} {y}");
+    assert!(
+        close(x, 1.129851, 1e-4) && close(y, -0.147690, 1e-4),
+        "{x} {y}"
+    );
 }
 
 fn param_anim(frames: Vec<KeyFrame<ParamKeyData>>, duration: f32) -> Arc<UvAnim> {
@@ -734,17 +777,25 @@ fn at_10_shortest_arc_theta() {
     let UvInterpFrame::Param(p) = f else {
         panic!("parametric frame expected")
     };
-    assert!(close(p.theta, 3.141593, 1e-5), "{}", p.theta);
+    let want = 3.0 + 0.5 * (2.0 * PI - 6.0);
+    assert!(close(p.theta, want, 1e-5), "{}", p.theta);
+    assert!(p.theta.abs() > 3.0, "not 0");
     // The other direction corrects by −2π: −3 → 3 at 0.5 is −π.
     let a = param_anim(vec![k(0.0, -3.0, None), k(1.0, 3.0, Some(0))], 1.0);
     let mut m = uv_material();
     uvanim::material_set_uv_anim(&mut m, &a, 0).unwrap();
     uvanim::material_uv_anim_add_anim_time(&mut m, 0.5).unwrap();
-    let f = *data_mut(&mut m).interpolator_mut(0).unwrap().frame(0).unwrap();
-    let UvInterpFrame::Param(p) = f else {
-        panic!()
-    };
-    assert!(close(p.theta, -3.141593, 1e-5), "{}", p.theta);
+    let f = *data_mut(&mut m)
+        .interpolator_mut(0)
+        .unwrap()
+        .frame(0)
+        .unwrap();
+    let UvInterpFrame::Param(p) = f else { panic!() };
+    assert!(
+        close(p.theta, -3.0 - 0.5 * (2.0 * PI - 6.0), 1e-5),
+        "{}",
+        p.theta
+    );
 }
 
 /// AT-11 (R-UV-6): identity at 0 to translation (1, 2) at 2, at t = 0.5: pos (0.25, 0.5).
@@ -753,7 +804,10 @@ fn at_11_linear_interpolation() {
     let a = linear(
         "lin",
         &[0],
-        vec![vec![(0.0, UvMatrix::IDENTITY), (2.0, UvMatrix::translation(1.0, 2.0))]],
+        vec![vec![
+            (0.0, UvMatrix::IDENTITY),
+            (2.0, UvMatrix::translation(1.0, 2.0)),
+        ]],
     );
     let mut m = uv_material();
     uvanim::material_set_uv_anim(&mut m, &a, 0).unwrap();
@@ -768,10 +822,13 @@ fn at_11_linear_interpolation() {
 #[test]
 fn at_12_slot_composition_order() {
     let mut m = uv_material();
-    uvanim::material_set_uv_anim(&mut m, &constant("t", 0, UvMatrix::translation(0.1, 0.0)), 0)
-        .unwrap();
-    uvanim::material_set_uv_anim(&mut m, &constant("s", 0, UvMatrix::scale(2.0, 2.0)), 1)
-        .unwrap();
+    uvanim::material_set_uv_anim(
+        &mut m,
+        &constant("t", 0, UvMatrix::translation(0.1, 0.0)),
+        0,
+    )
+    .unwrap();
+    uvanim::material_set_uv_anim(&mut m, &constant("s", 0, UvMatrix::scale(2.0, 2.0)), 1).unwrap();
     uvanim::material_uv_anim_apply_update(&mut m).unwrap();
     let (base, _) = matfx::material_get_uv_transform_matrices(&m).unwrap();
     let (u, v) = base.unwrap().transform(1.0, 1.0);
@@ -785,7 +842,11 @@ fn at_12_slot_composition_order() {
 fn at_13_channel_mapping() {
     let t0 = UvMatrix::translation(0.25, 0.0);
     let t1 = UvMatrix::scale(3.0, 0.5);
-    let two = linear("two", &[0, 1], vec![vec![(0.0, t0), (1.0, t0)], vec![(0.0, t1), (1.0, t1)]]);
+    let two = linear(
+        "two",
+        &[0, 1],
+        vec![vec![(0.0, t0), (1.0, t0)], vec![(0.0, t1), (1.0, t1)]],
+    );
     let mut m = Material::new(LibraryId::DEFAULT);
     matfx::material_set_effects(&mut m, Effects::DualUvTransform);
     uvanim::material_set_uv_anim(&mut m, &two, 0).unwrap();
@@ -800,7 +861,10 @@ fn at_13_channel_mapping() {
     assert_eq!(data(&m).channel_matrix(0), None);
     assert_eq!(data(&m).channel_matrix(1), None);
     uvanim::material_uv_anim_apply_update(&mut m).unwrap();
-    assert_eq!(matfx::material_get_uv_transform_matrices(&m), Some((None, None)));
+    assert_eq!(
+        matfx::material_get_uv_transform_matrices(&m),
+        Some((None, None))
+    );
     assert!(uvanim::material_uv_anim_exists(&m));
 
     let mut m = uv_material();
@@ -886,7 +950,10 @@ fn at_15_slot_errors() {
     assert!(UvAnim::create("x", 1, 2, 1.0, &[0], 2).is_none());
     assert!(UvAnim::create("x", 0, 2, 1.0, &[0], 0).is_none());
     assert!(UvAnim::create("x", 9, 18, 1.0, &[0; 9], 0).is_none());
-    assert!(UvAnim::create("x", 2, 4, 1.0, &[0], 0).is_none(), "map too short");
+    assert!(
+        UvAnim::create("x", 2, 4, 1.0, &[0], 0).is_none(),
+        "map too short"
+    );
     assert!(UvAnim::create("x", 1, 2, 1.0, &[0], 0).is_some());
 }
 
@@ -929,7 +996,11 @@ fn r_uv_2_dictionary_before_materials() {
     };
     assert!(!ptr(&before), "read before the dictionary: placeholder");
     assert!(ptr(&after), "read after: linked");
-    assert_eq!(uvanim::ref_count(&real), 3, "ours, the dictionary's, the material's");
+    assert_eq!(
+        uvanim::ref_count(&real),
+        3,
+        "ours, the dictionary's, the material's"
+    );
 }
 
 /// R-UV-4, R-UV-5: slots play independently; AddAnimTime does not touch the matrices;
@@ -939,12 +1010,18 @@ fn r_uv_4_5_independent_slots_and_time() {
     let a = linear(
         "a",
         &[0],
-        vec![vec![(0.0, UvMatrix::IDENTITY), (1.0, UvMatrix::translation(1.0, 0.0))]],
+        vec![vec![
+            (0.0, UvMatrix::IDENTITY),
+            (1.0, UvMatrix::translation(1.0, 0.0)),
+        ]],
     );
     let b = linear(
         "b",
         &[1],
-        vec![vec![(0.0, UvMatrix::IDENTITY), (4.0, UvMatrix::translation(0.0, 4.0))]],
+        vec![vec![
+            (0.0, UvMatrix::IDENTITY),
+            (4.0, UvMatrix::translation(0.0, 4.0)),
+        ]],
     );
     let mut m = Material::new(LibraryId::DEFAULT);
     matfx::material_set_effects(&mut m, Effects::DualUvTransform);
@@ -959,7 +1036,10 @@ fn r_uv_4_5_independent_slots_and_time() {
     uvanim::material_uv_anim_sub_anim_time(&mut m, 1.0).unwrap();
     uvanim::material_uv_anim_apply_update(&mut m).unwrap();
     let (m0, m1) = matfx::material_get_uv_transform_matrices(&m).unwrap();
-    assert!(close(m0.unwrap().pos[0], 0.5, 1e-5), "a: 0.5 − 1 wraps to 0.5");
+    assert!(
+        close(m0.unwrap().pos[0], 0.5, 1e-5),
+        "a: 0.5 − 1 wraps to 0.5"
+    );
     assert!(close(m1.unwrap().pos[1], 0.5, 1e-5));
     uvanim::material_uv_anim_set_current_time(&mut m, 0.25).unwrap();
     uvanim::material_uv_anim_apply_update(&mut m).unwrap();
@@ -982,7 +1062,10 @@ fn nan_and_negative_times_are_errors() {
     }
     assert!(uvanim::material_uv_anim_set_current_time(&mut m, f32::NAN).is_err());
     for s in [0, 1] {
-        assert_eq!(data_mut(&mut m).interpolator_mut(s).unwrap().current_time(), 0.25);
+        assert_eq!(
+            data_mut(&mut m).interpolator_mut(s).unwrap().current_time(),
+            0.25
+        );
     }
     // Huge steps terminate.
     uvanim::material_uv_anim_add_anim_time(&mut m, 1.0e30).unwrap();
@@ -1005,9 +1088,13 @@ fn zero_durations() {
     assert_eq!(uvanim::ref_count(&z), 1);
 
     let k1 = KeyFrame::new(None, 0.5, LinearKeyData::default());
-    let k2 = KeyFrame::new(Some(0), 0.5, LinearKeyData {
-        uv: UvMatrix::translation(3.0, 0.0).to_array(),
-    });
+    let k2 = KeyFrame::new(
+        Some(0),
+        0.5,
+        LinearKeyData {
+            uv: UvMatrix::translation(3.0, 0.0).to_array(),
+        },
+    );
     let f = UvLinearScheme.interpolate(&k1, &k2, 0.5, &Default::default());
     assert_eq!(f.to_matrix(), UvMatrix::translation(3.0, 0.0));
 }
@@ -1080,7 +1167,9 @@ fn r_uv_10_matrix_to_linear_keyframe() {
         pos: [5.0, 6.0],
     };
     a.key_frame_init(0, None, 0.0, &m).unwrap();
-    let UvKeyFrames::Linear(l) = a.keys() else { panic!() };
+    let UvKeyFrames::Linear(l) = a.keys() else {
+        panic!()
+    };
     assert_eq!(l.frames[0].data.uv, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
     assert!(a.key_frame_init(2, None, 0.0, &m).is_err(), "out of range");
     assert!(a.key_frame_init(1, Some(5), 0.0, &m).is_err());
@@ -1111,7 +1200,10 @@ fn r_uv_11_matrix_to_param_keyframe() {
         ..ParamKeyData::default()
     };
     let back = ParamKeyData::from_matrix(&lossy.to_matrix());
-    assert!(!close(back.theta, 0.5, 1e-3), "non-uniform scale does not survive");
+    assert!(
+        !close(back.theta, 0.5, 1e-3),
+        "non-uniform scale does not survive"
+    );
 }
 
 /// R-UV-12: θ = π/2, unit scales, no skew or translation gives right (0, 1), up (−1, 0),
@@ -1173,7 +1265,11 @@ fn r_uv_18_interpolator_ownership() {
         .set_interpolator(0, Interpolator::new(1, 32))
         .is_err());
     let taken = data_mut(&mut m).take_interpolator(2).unwrap();
-    assert_eq!(uvanim::ref_count(&b), 2, "the taken interpolator still holds it");
+    assert_eq!(
+        uvanim::ref_count(&b),
+        2,
+        "the taken interpolator still holds it"
+    );
     drop(taken);
     assert_eq!(uvanim::ref_count(&b), 1);
 }
@@ -1186,7 +1282,10 @@ fn r_uv_19_effect_needed() {
     let mut m = Material::new(LibraryId::DEFAULT);
     uvanim::material_set_uv_anim(&mut m, &a, 0).unwrap();
     assert!(uvanim::material_uv_anim_apply_update(&mut m).is_err());
-    assert_eq!(data(&m).channel_matrix(0), Some(UvMatrix::translation(0.5, 0.0)));
+    assert_eq!(
+        data(&m).channel_matrix(0),
+        Some(UvMatrix::translation(0.5, 0.0))
+    );
     matfx::material_set_effects(&mut m, Effects::Dual);
     assert!(uvanim::material_uv_anim_apply_update(&mut m).is_err());
     matfx::material_set_effects(&mut m, Effects::UvTransform);
@@ -1228,7 +1327,10 @@ fn material_clone_keeps_state() {
     let a = linear(
         "a",
         &[0],
-        vec![vec![(0.0, UvMatrix::IDENTITY), (2.0, UvMatrix::translation(2.0, 0.0))]],
+        vec![vec![
+            (0.0, UvMatrix::IDENTITY),
+            (2.0, UvMatrix::translation(2.0, 0.0)),
+        ]],
     );
     let mut m = uv_material();
     uvanim::material_set_uv_anim(&mut m, &a, 0).unwrap();
@@ -1252,4 +1354,3 @@ fn names_are_cut_to_31_bytes() {
     assert_eq!(a.name(), &long[..31]);
     assert_eq!(a.custom().name[31], 0);
 }
-
