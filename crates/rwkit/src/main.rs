@@ -12,6 +12,7 @@ mod convert;
 mod export;
 mod info;
 mod pose;
+mod uvanim;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
 #[derive(Parser)]
@@ -65,6 +66,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// UV animation matrices at a time (RpUVAnim): for a `.uva`, each animation; for a
+    /// `.dff` or `.bsp`, each animated material's slots and the composed matrices handed to
+    /// MatFX. Matrices print as `[[Rx, Ux, Px], [Ry, Uy, Py]]`.
+    Uvanim {
+        /// The `.uva` dictionary, or the `.dff` / `.bsp` with UV-animated materials.
+        file: PathBuf,
+        /// The dictionary the materials link to (read and set current first).
+        #[arg(long)]
+        uva: Option<PathBuf>,
+        /// The time in seconds (wraps into each animation's duration).
+        #[arg(long, allow_negative_numbers = true)]
+        time: f32,
+        /// Print JSON: {"time", "materials":[{…, "slots":[{"slot","name","linked","channels"}],
+        /// "channels":[m0|null, m1|null]}]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -90,6 +108,12 @@ fn main() -> ExitCode {
             time,
             json,
         } => pose::run(&clump, &anim, time, json),
+        Command::Uvanim {
+            file,
+            uva,
+            time,
+            json,
+        } => uvanim::run(&file, uva.as_deref(), time, json),
         Command::Convert {
             input,
             output,

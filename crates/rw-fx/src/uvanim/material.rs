@@ -103,6 +103,23 @@ impl UvAnimSlot {
         self.interpolator().frame(n).map(|f| f.to_matrix())
     }
 
+    /// The slot's own contribution to the two channels: for each channel the product, in
+    /// ApplyUpdate order (R‑UV‑13), of the current matrices of the slot's nodes mapped to it;
+    /// `None` for a channel no node maps to.
+    pub fn channel_matrices(&self) -> [Option<UvMatrix>; APPLIED_CHANNELS] {
+        let i = self.interpolator();
+        let mut out = [None; APPLIED_CHANNELS];
+        if let Some(a) = uv_anim_of(&i) {
+            let map = a.node_to_channel_map();
+            for (n, f) in i.frames().iter().enumerate().take(MAX_SLOTS) {
+                if let Some(m) = out.get_mut(map[n] as usize) {
+                    *m = Some(f.to_matrix().mul(&m.unwrap_or(UvMatrix::IDENTITY)));
+                }
+            }
+        }
+        out
+    }
+
     /// Whether some node `< numNodes` maps to `channel`.
     fn maps_to(&self, channel: u32) -> bool {
         let i = self.interpolator();
