@@ -22,7 +22,7 @@ use crate::matfx::{self, UvMatrix};
 
 use super::anim::{name_bytes, name_of, UvAnim};
 use super::dict::dict_schema;
-use super::scheme::UvInterpFrame;
+use super::scheme::{UvInterpFrame, UvLinearScheme};
 use super::{APPLIED_CHANNELS, MAX_SLOTS, NAME_SIZE, UV_ANIM_PLUGIN_ID};
 
 /// `maxKeyFrameSize` of a slot interpolator: the UV interpolated frame size.
@@ -37,6 +37,8 @@ pub type UvAnimInterpolator = Interpolator<UvInterpFrame>;
 #[derive(Debug)]
 pub struct UvAnimSlot {
     interp: Mutex<UvAnimInterpolator>,
+    /// The 32 name bytes the stream held, written back while the animation keeps that name.
+    stream_name: Option<[u8; NAME_SIZE]>,
 }
 
 fn uv_anim_of(i: &UvAnimInterpolator) -> Option<&UvAnim> {
@@ -58,6 +60,7 @@ impl UvAnimSlot {
         i.set_current_anim(a)?;
         Ok(UvAnimSlot {
             interp: Mutex::new(i),
+            stream_name: None,
         })
     }
 
@@ -69,6 +72,7 @@ impl UvAnimSlot {
         }
         Ok(UvAnimSlot {
             interp: Mutex::new(i),
+            stream_name: None,
         })
     }
 
@@ -146,6 +150,7 @@ impl Clone for UvAnimSlot {
         }
         UvAnimSlot {
             interp: Mutex::new(i),
+            stream_name: self.stream_name,
         }
     }
 }
@@ -153,9 +158,10 @@ impl Clone for UvAnimSlot {
 /// `RpUVAnimMaterialExtension`: the slots and the channel matrices of one material.
 #[derive(Debug, Clone)]
 pub struct UvAnimMaterial {
-    slots: [Option<UvAnimSlot>; MAX_SLOTS],
+    /// Boxed so that the slot array is one cache line: ApplyUpdate walks it for every
+    /// material every frame.
+    slots: [Option<Box<UvAnimSlot>>; MAX_SLOTS],
     uv: [Option<UvMatrix>; APPLIED_CHANNELS],
-    stream_names: [Option<[u8; NAME_SIZE]>; MAX_SLOTS],
     struct_id: LibraryId,
 }
 
@@ -165,7 +171,6 @@ impl Default for UvAnimMaterial {
         UvAnimMaterial {
             slots: Default::default(),
             uv: [None, None],
-            stream_names: [None; MAX_SLOTS],
             struct_id: LibraryId::DEFAULT,
         }
     }
@@ -203,8 +208,7 @@ impl UvAnimMaterial {
                 "{WHAT}: animation already exists in slot {slot}"
             )));
         }
-        self.slots[slot] = Some(UvAnimSlot::new(anim)?);
-        self.stream_names[slot] = None;
+        self.slots[slot] = Some(Box::new(UvAnimSlot::new(anim)?));
         self.make_consistent();
         Ok(())
     }
@@ -214,9 +218,8 @@ impl UvAnimMaterial {
     /// application does before destroying a shared interpolator itself (R‑UV‑18).
     pub fn take_interpolator(&mut self, slot: usize) -> Option<UvAnimInterpolator> {
         let s = self.slots.get_mut(slot)?.take()?;
-        self.stream_names[slot] = None;
         self.make_consistent();
-        Some(s.into_interpolator())
+        Some((*s).into_interpolator())
     }
 
     /// `RpMaterialUVAnimGetInterpolator(material, slot)`.
@@ -233,15 +236,14 @@ impl UvAnimMaterial {
     /// matrices are made consistent. The interpolator must be playing a UV animation.
     pub fn set_interpolator(&mut self, slot: usize, interp: UvAnimInterpolator) -> Result<()> {
         check_slot("RpMaterialUVAnimSetInterpolator", slot)?;
-        self.slots[slot] = Some(UvAnimSlot::from_interpolator(interp)?);
-        self.stream_names[slot] = None;
+        self.slots[slot] = Some(Box::new(UvAnimSlot::from_interpolator(interp)?));
         self.make_consistent();
         Ok(())
     }
 
     /// The slot, if used.
     pub fn slot(&self, slot: usize) -> Option<&UvAnimSlot> {
-        self.slots.get(slot)?.as_ref()
+        self.slots.get(slot)?.as_deref()
     }
 
     /// The used slots, as (slot, data).
@@ -249,7 +251,7 @@ impl UvAnimMaterial {
         self.slots
             .iter()
             .enumerate()
-            .filter_map(|(i, s)| s.as_ref().map(|s| (i, s)))
+            .filter_map(|(i, s)| s.as_deref().map(|s| (i, s)))
     }
 
     /// `RpMaterialUVAnimExists`: whether any slot is used.
@@ -296,7 +298,9 @@ impl UvAnimMaterial {
                 "RpMaterialUVAnimAddAnimTime: time step {dt} is negative"
             )));
         }
-        self.for_each_interp(|i| i.add_anim_time(dt))
+        // `add_anim_time_as` borrows the animation instead of cloning its `Arc` (a UvAnim is
+        // not an `Animation<UvLinearScheme>`, so it takes the general path: same results).
+        self.for_each_interp(|i| i.add_anim_time_as::<UvLinearScheme>(dt))
     }
 
     /// `RpMaterialUVAnimSubAnimTime(material, dt)`: every slot backwards by `dt ≥ 0`.
@@ -464,8 +468,9 @@ impl UvAnimMaterialCodec {
                     Arc::new(UvAnim::placeholder(&name))
                 }
             };
-            d.slots[slot] = Some(UvAnimSlot::new(&anim)?);
-            d.stream_names[slot] = Some(raw);
+            let mut s = UvAnimSlot::new(&anim)?;
+            s.stream_name = Some(raw);
+            d.slots[slot] = Some(Box::new(s));
         }
         if !sr.is_empty() {
             return Err(Error::invalid(
@@ -485,10 +490,10 @@ impl UvAnimMaterialCodec {
         let m = w.begin(STRUCT, d.struct_id);
         let mask = d.used_slots().fold(0u32, |m, (i, _)| m | (1 << i));
         w.u32(mask);
-        for (i, s) in d.used_slots() {
+        for (_, s) in d.used_slots() {
             let g = s.interpolator();
             let bytes = match uv_anim_of(&g) {
-                Some(a) => match d.stream_names[i] {
+                Some(a) => match s.stream_name {
                     Some(raw) if name_of(&raw) == a.name() => raw,
                     _ => a.custom().name,
                 },
