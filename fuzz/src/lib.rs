@@ -5,6 +5,10 @@
 //!
 //! A panic, a failed re-read or a non-idempotent write is a finding (libFuzzer reports the
 //! panic with the input). Errors from reading damaged input are the expected outcome.
+//!
+//! The engine has RpMatFX and RpUVAnim attached (rw-fx), so their material, atomic and
+//! world-sector codecs run on every clump and world; the `uv_anim_dict` target reads UV
+//! animation dictionaries into typed RpUVAnim entries (`RtDictSchemaStreamReadDict`).
 
 use rw_core::stream::ids::{ANIM_ANIMATION, CLUMP, TEX_DICTIONARY, UV_ANIM_DICT, WORLD};
 use rw_core::{Engine, RwFile};
@@ -20,14 +24,17 @@ pub enum Target {
     TexDictionary,
     /// `RtAnimAnimationStreamRead` (chunk 0x1B), or a UV-animation dictionary (0x2B) of them.
     Animation,
+    /// `RtDictSchemaStreamReadDict` with RpUVAnim's schema (chunk 0x2B, typed entries).
+    UvAnimDict,
 }
 
 impl Target {
     /// Every target, in the order of their names.
-    pub const ALL: [Target; 4] = [
+    pub const ALL: [Target; 5] = [
         Target::Animation,
         Target::Clump,
         Target::TexDictionary,
+        Target::UvAnimDict,
         Target::World,
     ];
 
@@ -38,6 +45,7 @@ impl Target {
             Target::World => "world",
             Target::TexDictionary => "tex_dictionary",
             Target::Animation => "animation",
+            Target::UvAnimDict => "uv_anim_dict",
         }
     }
 
@@ -48,6 +56,7 @@ impl Target {
             Target::World => &[WORLD],
             Target::TexDictionary => &[TEX_DICTIONARY],
             Target::Animation => &[ANIM_ANIMATION, UV_ANIM_DICT],
+            Target::UvAnimDict => &[UV_ANIM_DICT],
         }
     }
 }
@@ -82,8 +91,11 @@ pub enum Outcome {
 /// again. Panics (the fuzzer's signal) when the written output does not read back or a second
 /// write differs from the first.
 pub fn run(target: Target, data: &[u8]) -> Outcome {
-    let engine = Engine::default();
+    let engine = engine();
     let input = as_target_input(target, data);
+    if target == Target::UvAnimDict {
+        return run_uv_anim_dict(&engine, &input);
+    }
     let Ok(read) = RwFile::read(&input, &engine) else {
         return Outcome::Rejected;
     };
@@ -98,6 +110,44 @@ pub fn run(target: Target, data: &[u8]) -> Outcome {
         Ok(b) => assert!(b == bytes, "{}: second write differs", target.name()),
         Err(e) => panic!("{}: re-read output does not write: {e}", target.name()),
     }
+    Outcome::RoundTripped
+}
+
+/// An engine with the core plugins, RpMatFX and RpUVAnim.
+fn engine() -> Engine {
+    let mut e = Engine::init();
+    rw_fx::matfx::attach(&mut e).expect("RpMatFX attaches to a new engine");
+    rw_fx::uvanim::attach(&mut e).expect("RpUVAnim attaches after RpMatFX");
+    e
+}
+
+/// The `uv_anim_dict` body: read the dictionary with RpUVAnim's schema, write it, read that
+/// back and write it again identically; every entry that reads can be set on a material.
+fn run_uv_anim_dict(engine: &Engine, input: &[u8]) -> Outcome {
+    let schema = rw_fx::uvanim::dict_schema(engine).expect("RpUVAnim is attached");
+    let Ok(id) = schema.read_uva(input, engine) else {
+        return Outcome::Rejected;
+    };
+    let Ok(bytes) = schema.dict_to_bytes(id) else {
+        return Outcome::WriteRefused;
+    };
+    let again = match schema.read_uva(&bytes, engine) {
+        Ok(i) => i,
+        Err(e) => panic!("uv_anim_dict: written output does not read back: {e}"),
+    };
+    match schema.dict_to_bytes(again) {
+        Ok(b) => assert!(b == bytes, "uv_anim_dict: second write differs"),
+        Err(e) => panic!("uv_anim_dict: re-read output does not write: {e}"),
+    }
+    for a in schema.entries(id) {
+        let mut m = rw_fx::uvanim::UvAnimMaterial::default();
+        if m.set_uv_anim(&a, 0).is_ok() {
+            let _ = m.add_anim_time(0.37);
+            let _ = m.apply_update();
+        }
+    }
+    schema.destroy_dict(id);
+    schema.destroy_dict(again);
     Outcome::RoundTripped
 }
 
