@@ -4,7 +4,8 @@
 //! parametric, like the SDK's lava and tunnel scrolls, two linear), one slot each, started at
 //! different times. Also times the two halves and a plain baseline in the same run: a bare
 //! loop that keeps a time and keyframe cursor per material, lerps the six numbers and builds
-//! the same matrices, with no interpolator, slots or MatFX hand-over.
+//! the same matrices, with no interpolator, slots or MatFX hand-over. A second group runs
+//! 1 000 materials (the working set then stays in cache).
 //!
 //! `CARGO_TARGET_DIR=/work/target-uv cargo bench -p rw-fx --bench uvanim`
 
@@ -40,26 +41,46 @@ fn animations() -> Vec<Arc<UvAnim>> {
     let pulse = |t: f32| UvMatrix::scale(1.0 + 0.1 * t.sin(), 1.0 + 0.1 * t.sin());
     vec![
         Arc::new(
-            UvAnim::from_tracks("lava", &[0], KeyFrameType::Param, vec![track(11, 5.0, scroll)])
-                .unwrap(),
+            UvAnim::from_tracks(
+                "lava",
+                &[0],
+                KeyFrameType::Param,
+                vec![track(11, 5.0, scroll)],
+            )
+            .unwrap(),
         ),
         Arc::new(
-            UvAnim::from_tracks("spin", &[0], KeyFrameType::Param, vec![track(9, 3.33, spin)])
-                .unwrap(),
+            UvAnim::from_tracks(
+                "spin",
+                &[0],
+                KeyFrameType::Param,
+                vec![track(9, 3.33, spin)],
+            )
+            .unwrap(),
         ),
         Arc::new(
-            UvAnim::from_tracks("pulse", &[0], KeyFrameType::Linear, vec![track(7, 2.0, pulse)])
-                .unwrap(),
+            UvAnim::from_tracks(
+                "pulse",
+                &[0],
+                KeyFrameType::Linear,
+                vec![track(7, 2.0, pulse)],
+            )
+            .unwrap(),
         ),
         Arc::new(
-            UvAnim::from_tracks("slide", &[0], KeyFrameType::Linear, vec![track(2, 1.0, scroll)])
-                .unwrap(),
+            UvAnim::from_tracks(
+                "slide",
+                &[0],
+                KeyFrameType::Linear,
+                vec![track(2, 1.0, scroll)],
+            )
+            .unwrap(),
         ),
     ]
 }
 
-fn materials(anims: &[Arc<UvAnim>]) -> Vec<Material> {
-    (0..MATERIALS)
+fn materials(anims: &[Arc<UvAnim>], n: usize) -> Vec<Material> {
+    (0..n)
         .map(|i| {
             let mut m = Material::new(LibraryId::DEFAULT);
             matfx::material_set_effects(&mut m, Effects::UvTransform);
@@ -120,10 +141,10 @@ fn plain_step(p: &mut Plain, dt: f32) {
     };
 }
 
-fn bench(c: &mut Criterion) {
+fn bench(c: &mut Criterion, n: usize, group: &str, parts: bool) {
     let anims = animations();
-    let mut mats = materials(&anims);
-    let mut g = c.benchmark_group("uvanim_10k_materials");
+    let mut mats = materials(&anims, n);
+    let mut g = c.benchmark_group(group);
     g.bench_function("add_time_and_apply_update", |b| {
         b.iter(|| {
             for m in mats.iter_mut() {
@@ -133,24 +154,26 @@ fn bench(c: &mut Criterion) {
             black_box(&mats);
         })
     });
-    g.bench_function("add_time_only", |b| {
-        b.iter(|| {
-            for m in mats.iter_mut() {
-                uvanim::material_uv_anim_add_anim_time(m, STEP).unwrap();
-            }
-            black_box(&mats);
-        })
-    });
-    g.bench_function("apply_update_only", |b| {
-        b.iter(|| {
-            for m in mats.iter_mut() {
-                uvanim::material_uv_anim_apply_update(m).unwrap();
-            }
-            black_box(&mats);
-        })
-    });
+    if parts {
+        g.bench_function("add_time_only", |b| {
+            b.iter(|| {
+                for m in mats.iter_mut() {
+                    uvanim::material_uv_anim_add_anim_time(m, STEP).unwrap();
+                }
+                black_box(&mats);
+            })
+        });
+        g.bench_function("apply_update_only", |b| {
+            b.iter(|| {
+                for m in mats.iter_mut() {
+                    uvanim::material_uv_anim_apply_update(m).unwrap();
+                }
+                black_box(&mats);
+            })
+        });
+    }
     let keys: Vec<_> = anims.iter().map(|a| plain_keys(a)).collect();
-    let mut plain: Vec<Plain> = (0..MATERIALS)
+    let mut plain: Vec<Plain> = (0..n)
         .map(|i| Plain {
             t: (i % 97) as f32 * 0.05 % anims[i % 4].duration(),
             k: 0,
@@ -176,6 +199,7 @@ fn main() {
         .sample_size(30)
         .warm_up_time(std::time::Duration::from_secs(1))
         .measurement_time(std::time::Duration::from_secs(3));
-    bench(&mut c);
+    bench(&mut c, MATERIALS, "uvanim_10k_materials", true);
+    bench(&mut c, 1_000, "uvanim_1k_materials", false);
     c.final_summary();
 }
