@@ -1354,3 +1354,46 @@ fn names_are_cut_to_31_bytes() {
     assert_eq!(a.name(), &long[..31]);
     assert_eq!(a.custom().name[31], 0);
 }
+
+/// Hostile input over whole files: every byte of lavawrld.uva set to 0xFF in turn, and every
+/// truncation, reads or fails without a panic; what reads plays and writes back. The same for
+/// every byte of tunnel.dff's UV-animated material extension.
+#[test]
+fn hostile_bytes_never_panic() {
+    let Some(root) = corpus() else { return };
+    let e = engine();
+    let s = dict_schema(&e).unwrap();
+    let uva = corpus_file(&root, "lavawrld.uva");
+    let mut variants: Vec<Vec<u8>> = (0..uva.len())
+        .map(|i| {
+            let mut b = uva.clone();
+            b[i] = 0xFF;
+            b
+        })
+        .collect();
+    variants.extend((0..uva.len()).map(|n| uva[..n].to_vec()));
+    for v in variants {
+        if let Ok(id) = s.read_uva(&v, &e) {
+            for a in s.entries(id) {
+                let mut m = UvAnimMaterial::default();
+                if m.set_uv_anim(&a, 0).is_ok() {
+                    let _ = m.add_anim_time(1.0);
+                    let _ = m.apply_update();
+                }
+            }
+            let out = s.dict_to_bytes(id).unwrap();
+            assert!(s.read_uva(&out, &e).is_ok(), "written dictionary reads back");
+            s.destroy_dict(id);
+        }
+    }
+    load_uva(&e, &uva);
+    let dff = corpus_file(&root, "tunnel.dff");
+    let at = find(&dff, &0x135u32.to_le_bytes()).unwrap();
+    for i in at..at + 60 {
+        let mut b = dff.clone();
+        b[i] ^= 0xA5;
+        if let Ok(r) = RwFile::read(&b, &e) {
+            let _ = r.file.to_bytes(&e);
+        }
+    }
+}

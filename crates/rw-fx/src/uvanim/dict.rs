@@ -18,7 +18,7 @@ use super::UV_ANIM_PLUGIN_ID;
 /// A UV animation dictionary (`RtDict` of `RpUVAnim`s).
 pub type UvAnimDict = Dict<UvAnim>;
 
-/// `RpUVAnimGetDictSchema`'s schema: name "UVAnim"-style, dictionary chunk 0x2B, entry chunk
+/// `RpUVAnimGetDictSchema`'s schema: name "UVAnim", dictionary chunk 0x2B, entry chunk
 /// 0x1B, compatibility version 3.6.0.0; it keeps the live dictionaries and the current one.
 /// Shared by the engine's material reader, so it sits behind a lock.
 #[derive(Debug)]
