@@ -1382,7 +1382,10 @@ fn hostile_bytes_never_panic() {
                 }
             }
             let out = s.dict_to_bytes(id).unwrap();
-            assert!(s.read_uva(&out, &e).is_ok(), "written dictionary reads back");
+            assert!(
+                s.read_uva(&out, &e).is_ok(),
+                "written dictionary reads back"
+            );
             s.destroy_dict(id);
         }
     }
