@@ -384,3 +384,72 @@ fn world_sector_enable() {
     matfx::world_sector_enable_effects(s);
     assert!(matfx::world_sector_query_effects(s));
 }
+
+/// MatFX AT-2 (§3.1.2): "base" + "bump" → "bbausmep"; "ab" + "wxyz" → "awbxyz"; two
+/// 20-character names → 30 characters; no base with bump "bump" → "bbuummpp".
+#[test]
+fn matfx_at_2_bumped_name() {
+    assert_eq!(
+        matfx::gen_bumped_texture_name(Some("base"), "bump"),
+        "bbausmep"
+    );
+    assert_eq!(matfx::gen_bumped_texture_name(Some("ab"), "wxyz"), "awbxyz");
+    let a = "abcdefghijklmnopqrst";
+    let b = "ABCDEFGHIJKLMNOPQRST";
+    let n = matfx::gen_bumped_texture_name(Some(a), b);
+    assert_eq!(n.len(), 30);
+    assert!(n.starts_with("aAbBcC"));
+    assert_eq!(matfx::gen_bumped_texture_name(None, "bump"), "bbuummpp");
+}
+
+/// §2.1 setters and getters of each pass, and their errors on an effect without that pass.
+#[test]
+fn pass_setters_and_getters() {
+    use rw_core::frame::FrameId;
+    let t = |n: &str| Texture::new(n, LibraryId::DEFAULT);
+    let mut m = Material::new(LibraryId::DEFAULT);
+    matfx::material_set_effects(&mut m, Effects::BumpEnvMap);
+    matfx::material_set_bump_map_texture(&mut m, Some(t("bump"))).unwrap();
+    matfx::material_set_bump_map_frame(&mut m, Some(FrameId(3))).unwrap();
+    assert_eq!(
+        matfx::material_get_bump_map_texture(&m)
+            .unwrap()
+            .name
+            .text(),
+        "bump"
+    );
+    assert!(matfx::material_get_bump_map_bumped_texture(&m).is_none());
+    assert_eq!(matfx::material_get_bump_map_frame(&m), Some(FrameId(3)));
+    matfx::material_set_env_map_texture(&mut m, t("env")).unwrap();
+    matfx::material_set_env_map_frame(&mut m, Some(FrameId(1))).unwrap();
+    matfx::material_set_env_map_frame_buffer_alpha(&mut m, true).unwrap();
+    matfx::material_set_env_map_coefficient(&mut m, 0.6).unwrap();
+    assert_eq!(
+        matfx::material_get_env_map_texture(&m).unwrap().name.text(),
+        "env"
+    );
+    assert_eq!(matfx::material_get_env_map_frame(&m), Some(FrameId(1)));
+    assert_eq!(
+        matfx::material_get_env_map_frame_buffer_alpha(&m),
+        Some(true)
+    );
+    assert_eq!(matfx::material_get_env_map_coefficient(&m), Some(0.6));
+    assert!(matfx::material_set_dual_texture(&mut m, t("d")).is_err());
+    assert!(matfx::material_set_dual_blend_modes(&mut m, 1, 2).is_err());
+    assert!(matfx::material_set_uv_transform_matrices(&mut m, None, None).is_err());
+    matfx::material_set_effects(&mut m, Effects::DualUvTransform);
+    matfx::material_set_dual_texture(&mut m, t("d")).unwrap();
+    matfx::material_set_dual_blend_modes(&mut m, blend::ONE, blend::ONE).unwrap();
+    assert_eq!(
+        matfx::material_get_dual_texture(&m).unwrap().name.text(),
+        "d"
+    );
+    assert_eq!(matfx::material_get_dual_blend_modes(&m), Some((2, 2)));
+    let s = UvMatrix::scale(2.0, 2.0);
+    matfx::material_set_uv_transform_matrices(&mut m, None, Some(s)).unwrap();
+    assert_eq!(
+        matfx::material_get_uv_transform_matrices(&m),
+        Some((None, Some(s)))
+    );
+    assert!(matfx::material_set_env_map_coefficient(&mut m, 1.0).is_err());
+}

@@ -566,3 +566,146 @@ pub fn world_sector_query_effects(sector: &WorldSector) -> bool {
         .get::<MatFxObject>()
         .is_some_and(|o| o.enabled)
 }
+
+/// `RpMatFXMaterialSetBumpMapTexture(material, bumpTexture)`: replaces the bump map and drops
+/// the old bumped texture (building the combined texture needs rasters: a renderer's job,
+/// spec ch22 §3.1.2; [`gen_bumped_texture_name`] gives its name).
+pub fn material_set_bump_map_texture(
+    material: &mut Material,
+    texture: Option<Texture>,
+) -> Result<()> {
+    let b = need(
+        material_data_mut(material).and_then(|d| d.bump_map_mut()),
+        "RpMatFXMaterialSetBumpMapTexture",
+    )?;
+    b.bump_texture = texture;
+    b.bumped_texture = None;
+    Ok(())
+}
+
+/// `RpMatFXMaterialSetBumpMapFrame(material, frame)`: `None` = the current camera.
+pub fn material_set_bump_map_frame(material: &mut Material, frame: Option<FrameId>) -> Result<()> {
+    need(
+        material_data_mut(material).and_then(|d| d.bump_map_mut()),
+        "RpMatFXMaterialSetBumpMapFrame",
+    )?
+    .frame = frame;
+    Ok(())
+}
+
+/// `RpMatFXMaterialGetBumpMapTexture(material)`.
+pub fn material_get_bump_map_texture(material: &Material) -> Option<&Texture> {
+    material_data(material)?.bump_map()?.bump_texture.as_ref()
+}
+
+/// `RpMatFXMaterialGetBumpMapBumpedTexture(material)`.
+pub fn material_get_bump_map_bumped_texture(material: &Material) -> Option<&Texture> {
+    material_data(material)?.bump_map()?.bumped_texture.as_ref()
+}
+
+/// `RpMatFXMaterialGetBumpMapFrame(material)`.
+pub fn material_get_bump_map_frame(material: &Material) -> Option<FrameId> {
+    material_data(material)?.bump_map()?.frame
+}
+
+fn env_mut<'a>(material: &'a mut Material, what: &str) -> Result<&'a mut EnvMap> {
+    need(
+        material_data_mut(material).and_then(|d| d.env_map_mut()),
+        what,
+    )
+}
+
+/// `RpMatFXMaterialSetEnvMapTexture(material, texture)`.
+pub fn material_set_env_map_texture(material: &mut Material, texture: Texture) -> Result<()> {
+    env_mut(material, "RpMatFXMaterialSetEnvMapTexture")?.texture = Some(texture);
+    Ok(())
+}
+
+/// `RpMatFXMaterialSetEnvMapFrame(material, frame)`: `None` = a frame facing the camera.
+pub fn material_set_env_map_frame(material: &mut Material, frame: Option<FrameId>) -> Result<()> {
+    env_mut(material, "RpMatFXMaterialSetEnvMapFrame")?.frame = frame;
+    Ok(())
+}
+
+/// `RpMatFXMaterialSetEnvMapFrameBufferAlpha(material, useFrameBufferAlpha)`.
+pub fn material_set_env_map_frame_buffer_alpha(material: &mut Material, on: bool) -> Result<()> {
+    env_mut(material, "RpMatFXMaterialSetEnvMapFrameBufferAlpha")?.use_frame_buffer_alpha = on;
+    Ok(())
+}
+
+/// `RpMatFXMaterialSetEnvMapCoefficient(material, coef)`.
+pub fn material_set_env_map_coefficient(material: &mut Material, coefficient: f32) -> Result<()> {
+    env_mut(material, "RpMatFXMaterialSetEnvMapCoefficient")?.coefficient = coefficient;
+    Ok(())
+}
+
+/// `RpMatFXMaterialGetEnvMapTexture(material)`.
+pub fn material_get_env_map_texture(material: &Material) -> Option<&Texture> {
+    material_data(material)?.env_map()?.texture.as_ref()
+}
+
+/// `RpMatFXMaterialGetEnvMapFrame(material)`.
+pub fn material_get_env_map_frame(material: &Material) -> Option<FrameId> {
+    material_data(material)?.env_map()?.frame
+}
+
+/// `RpMatFXMaterialGetEnvMapFrameBufferAlpha(material)`.
+pub fn material_get_env_map_frame_buffer_alpha(material: &Material) -> Option<bool> {
+    material_data(material)?
+        .env_map()
+        .map(|e| e.use_frame_buffer_alpha)
+}
+
+/// `RpMatFXMaterialGetEnvMapCoefficient(material)`.
+pub fn material_get_env_map_coefficient(material: &Material) -> Option<f32> {
+    material_data(material)?.env_map().map(|e| e.coefficient)
+}
+
+/// `RpMatFXMaterialSetDualTexture(material, texture)`.
+pub fn material_set_dual_texture(material: &mut Material, texture: Texture) -> Result<()> {
+    need(
+        material_data_mut(material).and_then(|d| d.dual_mut()),
+        "RpMatFXMaterialSetDualTexture",
+    )?
+    .texture = Some(texture);
+    Ok(())
+}
+
+/// `RpMatFXMaterialSetDualBlendModes(material, srcBlend, dstBlend)`.
+pub fn material_set_dual_blend_modes(material: &mut Material, src: i32, dst: i32) -> Result<()> {
+    let d = need(
+        material_data_mut(material).and_then(|d| d.dual_mut()),
+        "RpMatFXMaterialSetDualBlendModes",
+    )?;
+    d.src_blend = src;
+    d.dst_blend = dst;
+    Ok(())
+}
+
+/// `RpMatFXMaterialGetDualTexture(material)`.
+pub fn material_get_dual_texture(material: &Material) -> Option<&Texture> {
+    material_data(material)?.dual()?.texture.as_ref()
+}
+
+/// The name RpMatFX gives a bumped texture (spec ch22 §3.1.2 step 5, the internal
+/// `GenBumpedTextureName` of `RpMatFXMaterialSetBumpMapTexture`): the characters of the base
+/// and bump names taken in turn, one name continuing alone once the other runs out, until the
+/// name reaches 30 characters (checked before each turn) or both are used up. Without a base
+/// texture both inputs are the bump name.
+pub fn gen_bumped_texture_name(base: Option<&str>, bump: &str) -> String {
+    let base = base.unwrap_or(bump);
+    let (mut a, mut b) = (base.chars(), bump.chars());
+    let mut out = String::new();
+    let mut len = 0;
+    while len < 30 {
+        let (x, y) = (a.next(), b.next());
+        if x.is_none() && y.is_none() {
+            break;
+        }
+        for c in [x, y].into_iter().flatten() {
+            out.push(c);
+            len += 1;
+        }
+    }
+    out
+}
