@@ -1400,3 +1400,65 @@ fn hostile_bytes_never_panic() {
         }
     }
 }
+
+/// The uvanim example's "auto-gen animation" scene (§5.1) on wormhole.dff: an empty
+/// dictionary, an "auto" parametric animation of translations (−f/3, −2f/3) at t = 2f,
+/// f = 0..3, added to it (the builder's reference released), then UVTRANSFORM + slot 0 on
+/// every material and MatFX enabled on every atomic. It plays (t = 3: (−0.5, −1)), and the
+/// clump written with it reads back linked to the dictionary's "auto".
+#[test]
+fn example_auto_scene_on_wormhole() {
+    let Some(root) = corpus() else { return };
+    let e = engine();
+    let s = dict_schema(&e).unwrap();
+    let id = s.create_dict();
+    let track = (0..4)
+        .map(|f| {
+            let f = f as f32;
+            (2.0 * f, UvMatrix::translation(-f / 3.0, -2.0 * f / 3.0))
+        })
+        .collect();
+    let auto =
+        Arc::new(UvAnim::from_tracks("auto", &[0], KeyFrameType::Param, vec![track]).unwrap());
+    s.add_entry(id, &auto).unwrap();
+    let weak = Arc::downgrade(&auto);
+    drop(auto);
+    s.set_current_dict(Some(id));
+    let bytes = corpus_file(&root, "wormhole.dff");
+    let mut file = RwFile::read(&bytes, &e).unwrap().file;
+    let clump = file.clump_mut().unwrap();
+    let anim = weak.upgrade().unwrap();
+    let mut n = 0;
+    for g in clump.geometries_mut() {
+        for m in &mut g.materials.materials {
+            matfx::material_set_effects(m, Effects::UvTransform);
+            uvanim::material_set_uv_anim(m, &anim, 0).unwrap();
+            uvanim::material_uv_anim_add_anim_time(m, 3.0).unwrap();
+            uvanim::material_uv_anim_apply_update(m).unwrap();
+            let (base, _) = matfx::material_get_uv_transform_matrices(m).unwrap();
+            assert_matrix(&base.unwrap(), [1.0, 0.0], [0.0, 1.0], [-0.5, -1.0], 1e-5);
+            n += 1;
+        }
+    }
+    assert!(n > 0);
+    for a in &mut clump.atomics {
+        matfx::atomic_enable_effects(a);
+    }
+    drop(anim);
+    assert_eq!(
+        weak.strong_count(),
+        1 + n,
+        "the dictionary and every material"
+    );
+    let out = file.to_bytes(&e).unwrap();
+    let back = RwFile::read(&out, &e).unwrap();
+    let clump = back.file.clump().unwrap();
+    assert!(clump.atomics.iter().all(matfx::atomic_query_effects));
+    for g in clump.geometries() {
+        for m in &g.materials.materials {
+            assert_eq!(slot_anim_name(m, 0).as_deref(), Some("auto"));
+        }
+    }
+    assert_eq!(weak.strong_count(), 1 + 2 * n);
+    assert_eq!(back.file.to_bytes(&e).unwrap(), out);
+}
