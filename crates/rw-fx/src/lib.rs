@@ -18,3 +18,26 @@
 
 pub mod matfx;
 pub mod uvanim;
+
+use rw_core::error::{Error, Result};
+use rw_core::stream::{ChunkRef, Reader};
+
+/// The next chunk of `r`, which must be of type `type_id` (`RwStreamFindChunk` on a plugin
+/// body, which has no room for anything else).
+pub(crate) fn expect_chunk<'a>(
+    r: &mut Reader<'a>,
+    type_id: u32,
+    what: &str,
+) -> Result<ChunkRef<'a>> {
+    let c = r.chunk()?;
+    if c.type_id != type_id {
+        return Err(Error::invalid(
+            c.offset,
+            format!(
+                "{what}: chunk 0x{:X} where a 0x{type_id:X} chunk belongs",
+                c.type_id
+            ),
+        ));
+    }
+    Ok(c)
+}

@@ -2,6 +2,10 @@
 //! tests 1, 4, 5, 6 — the parts that need no renderer), on synthetic materials with golden
 //! bytes written out by hand, on the corpus, and on hostile input.
 
+mod common;
+
+use common::{read_material, write_material};
+
 use rw_core::atomic::Atomic;
 use rw_core::material::Material;
 use rw_core::plugin::ExtData;
@@ -19,19 +23,6 @@ fn engine() -> Engine {
     e.open().unwrap();
     e.start().unwrap();
     e
-}
-
-fn write_material(m: &Material, e: &Engine) -> Vec<u8> {
-    let mut w = Writer::new();
-    m.write(e, &mut w).unwrap();
-    w.into_bytes()
-}
-
-fn read_material(bytes: &[u8], e: &Engine) -> (Material, Vec<rw_core::Diagnostic>) {
-    let c = Reader::new(bytes, 0).chunk().unwrap();
-    let mut ctx = ReadCtx::new(e);
-    let m = Material::read(&c, &mut ctx).unwrap();
-    (m, ctx.diagnostics)
 }
 
 /// The payload of the material's 0x120 chunk as written.

@@ -2,13 +2,17 @@
 //! §3.1, the stream layouts of §4.2–4.4 on the SDK's uvanim example files, and hostile input.
 //! Expected values come from the spec's golden data (§4.8, §7) or are worked out by hand.
 
+mod common;
+
+use common::{find, read_material, write_material};
+
 use std::f32::consts::PI;
 use std::path::PathBuf;
 use std::sync::{Arc, Weak};
 
 use rw_anim::anim::{AnimRegistry, Interpolator, KeyFrame, PlayableAnimation, Scheme};
 use rw_core::material::Material;
-use rw_core::stream::{LibraryId, ReadCtx, Reader, Writer};
+use rw_core::stream::LibraryId;
 use rw_core::{Engine, Object, RwFile};
 use rw_fx::matfx::{self, Effects, UvMatrix};
 use rw_fx::uvanim::{
@@ -68,24 +72,6 @@ fn data(m: &Material) -> &UvAnimMaterial {
 
 fn data_mut(m: &mut Material) -> &mut UvAnimMaterial {
     uvanim::material_uv_anim_mut(m).expect("material has UV anim data")
-}
-
-fn write_material(m: &Material, e: &Engine) -> Vec<u8> {
-    let mut w = Writer::new();
-    m.write(e, &mut w).unwrap();
-    w.into_bytes()
-}
-
-fn read_material(bytes: &[u8], e: &Engine) -> (Material, Vec<rw_core::Diagnostic>) {
-    let c = Reader::new(bytes, 0).chunk().unwrap();
-    let mut ctx = ReadCtx::new(e);
-    let m = Material::read(&c, &mut ctx).unwrap();
-    (m, ctx.diagnostics)
-}
-
-/// Finds `pattern` in `hay`.
-fn find(hay: &[u8], pattern: &[u8]) -> Option<usize> {
-    hay.windows(pattern.len()).position(|w| w == pattern)
 }
 
 fn slot_anim_name(m: &Material, slot: usize) -> Option<String> {

@@ -72,16 +72,7 @@ impl MatFxMaterialCodec {
         if !flag(r, what)? {
             return Ok(None);
         }
-        let c = r.chunk()?;
-        if c.type_id != TEXTURE {
-            return Err(Error::invalid(
-                c.offset,
-                format!(
-                    "MatFX {what}: chunk 0x{:X} where a texture (0x6) belongs",
-                    c.type_id
-                ),
-            ));
-        }
+        let c = crate::expect_chunk(r, TEXTURE, &format!("MatFX {what}"))?;
         let mut core_ctx = ReadCtx::new(&self.core);
         let t = Texture::read(&c, &mut core_ctx)?;
         ctx.diagnostics.extend(core_ctx.diagnostics);

@@ -427,16 +427,7 @@ pub struct UvAnimMaterialCodec;
 impl UvAnimMaterialCodec {
     /// Reads the extension body.
     pub fn read_body(r: &mut Reader<'_>, ctx: &mut ReadCtx<'_>) -> Result<UvAnimMaterial> {
-        let s = r.chunk()?;
-        if s.type_id != STRUCT {
-            return Err(Error::invalid(
-                s.offset,
-                format!(
-                    "UV anim extension: chunk 0x{:X} instead of a Struct",
-                    s.type_id
-                ),
-            ));
-        }
+        let s = crate::expect_chunk(r, STRUCT, "UV anim extension")?;
         let mut sr = s.reader();
         let at = sr.offset();
         let mask = sr.u32()?;

@@ -384,6 +384,11 @@ fn write_frames<K>(
     }
 }
 
+/// `RpUVAnimKeyFrameStreamGetSize` of either scheme: version, name, map, keyframes.
+fn uv_stream_size(num_frames: usize) -> usize {
+    4 + NAME_SIZE + 4 * MAX_SLOTS + STREAM_KEY_FRAME_SIZE * num_frames
+}
+
 fn uv_info(type_id: i32) -> SchemeInfo {
     SchemeInfo {
         type_id,
@@ -474,7 +479,7 @@ impl Scheme for UvLinearScheme {
 
     /// `RpUVAnimKeyFrameStreamGetSize`: 4 + 32 + 32 + 32 per keyframe.
     fn stream_size(&self, num_frames: usize, _custom: &UvAnimCustom) -> usize {
-        4 + NAME_SIZE + 4 * MAX_SLOTS + STREAM_KEY_FRAME_SIZE * num_frames
+        uv_stream_size(num_frames)
     }
 }
 
@@ -549,6 +554,6 @@ impl Scheme for UvParamScheme {
 
     /// `RpUVAnimKeyFrameStreamGetSize`.
     fn stream_size(&self, num_frames: usize, _custom: &UvAnimCustom) -> usize {
-        4 + NAME_SIZE + 4 * MAX_SLOTS + STREAM_KEY_FRAME_SIZE * num_frames
+        uv_stream_size(num_frames)
     }
 }
