@@ -1448,3 +1448,21 @@ fn example_auto_scene_on_wormhole() {
     assert_eq!(weak.strong_count(), 1 + 2 * n);
     assert_eq!(back.file.to_bytes(&e).unwrap(), out);
 }
+
+/// A `.uva` read by the core (`RwFile::read`, entries raw) can be adopted by the UV schema: the
+/// same animations, and the same bytes written back.
+#[test]
+fn adopt_core_dictionary() {
+    let Some(root) = corpus() else { return };
+    let e = engine();
+    let bytes = corpus_file(&root, "tunnel.uva");
+    let read = RwFile::read(&bytes, &e).unwrap();
+    let Object::UvAnimDict(core) = &read.file.objects[0] else {
+        panic!("a UV animation dictionary")
+    };
+    let s = dict_schema(&e).unwrap();
+    let id = s.adopt_core_dict(core).unwrap();
+    let names: Vec<String> = s.entries(id).iter().map(|a| a.name()).collect();
+    assert_eq!(names, ["1 - Default", "2 - Default", "Material #0"]);
+    assert_eq!(s.dict_to_bytes(id).unwrap(), bytes);
+}

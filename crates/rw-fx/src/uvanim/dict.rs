@@ -6,6 +6,7 @@
 
 use std::sync::{Arc, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
+use rw_core::anim_chunk::AnimChunk;
 use rw_core::dict::{uv_anim_schema, Dict, DictId, DictSchema};
 use rw_core::error::{Error, ErrorKind, Result};
 use rw_core::stream::ids::UV_ANIM_DICT;
@@ -74,6 +75,27 @@ impl UvAnimDictSchema {
             }
         }
         Err(Error::new(0, ErrorKind::MissingChunk("uv anim dictionary")))
+    }
+
+    /// Adopts a dictionary the core read with its entries raw (`rw_core::Object::UvAnimDict`
+    /// from `RwFile::read`): each entry is read as an [`UvAnim`] (`RtAnimAnimationStreamRead`)
+    /// and the stamps and layout are kept, so it writes back the same bytes.
+    pub fn adopt_core_dict(&self, core: &Dict<AnimChunk>) -> Result<DictId> {
+        let mut entries = Vec::with_capacity(core.entries.len());
+        for (i, e) in core.entries.iter().enumerate() {
+            let mut w = rw_core::stream::Writer::new();
+            e.write(&mut w);
+            let a = UvAnim::from_bytes(w.as_bytes())
+                .map_err(|err| err.within(format!("entry[{i}]")))?;
+            entries.push(Arc::new(a));
+        }
+        let mut s = self.write();
+        let id = s.create_dict();
+        let d = s.dict_mut(id).expect("just created");
+        d.meta = core.meta.clone();
+        d.chunk_type = core.chunk_type;
+        d.entries = entries;
+        Ok(id)
     }
 
     /// `RtDictSchemaCreateDict`.
