@@ -20,7 +20,31 @@ pub mod matfx;
 pub mod uvanim;
 
 use rw_core::error::{Error, Result};
+use rw_core::plugin::{ExtData, Extension, PluginData};
 use rw_core::stream::{ChunkRef, Reader};
+
+/// The typed data of plugin `id` in `ext`, if it is a `T` (the id is checked first, so other
+/// plugins' data is not touched: this runs per material per frame).
+pub(crate) fn typed<T: PluginData>(ext: &Extension, id: u32) -> Option<&T> {
+    ext.entries
+        .iter()
+        .filter(|e| e.plugin_id == id)
+        .find_map(|e| match &e.data {
+            ExtData::Typed(d) => (**d).as_any().downcast_ref::<T>(),
+            ExtData::Raw(_) => None,
+        })
+}
+
+/// [`typed`], mutable.
+pub(crate) fn typed_mut<T: PluginData>(ext: &mut Extension, id: u32) -> Option<&mut T> {
+    ext.entries
+        .iter_mut()
+        .filter(|e| e.plugin_id == id)
+        .find_map(|e| match &mut e.data {
+            ExtData::Typed(d) => (**d).as_any_mut().downcast_mut::<T>(),
+            ExtData::Raw(_) => None,
+        })
+}
 
 /// The next chunk of `r`, which must be of type `type_id` (`RwStreamFindChunk` on a plugin
 /// body, which has no room for anything else).

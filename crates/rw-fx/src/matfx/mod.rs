@@ -389,12 +389,12 @@ pub struct MatFxObject {
 
 /// The material's MatFX data, if it has any (typed).
 pub fn material_data(material: &Material) -> Option<&MatFxMaterial> {
-    material.extension.get::<MatFxMaterial>()
+    crate::typed(&material.extension, MATFX_PLUGIN_ID)
 }
 
 /// The material's MatFX data, mutable.
 pub fn material_data_mut(material: &mut Material) -> Option<&mut MatFxMaterial> {
-    material.extension.get_mut::<MatFxMaterial>()
+    crate::typed_mut(&mut material.extension, MATFX_PLUGIN_ID)
 }
 
 /// `RpMatFXMaterialSetEffects(material, flags)`: selects the effect (must come before the

@@ -347,12 +347,12 @@ impl UvAnimMaterial {
 
 /// The material's UV animation data, if it has any.
 pub fn material_uv_anim(material: &Material) -> Option<&UvAnimMaterial> {
-    material.extension.get::<UvAnimMaterial>()
+    crate::typed(&material.extension, UV_ANIM_PLUGIN_ID)
 }
 
 /// The material's UV animation data, mutable.
 pub fn material_uv_anim_mut(material: &mut Material) -> Option<&mut UvAnimMaterial> {
-    material.extension.get_mut::<UvAnimMaterial>()
+    crate::typed_mut(&mut material.extension, UV_ANIM_PLUGIN_ID)
 }
 
 /// `RpMaterialSetUVAnim(material, anim, slot)` ([`UvAnimMaterial::set_uv_anim`]), creating the
