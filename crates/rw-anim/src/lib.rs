@@ -9,6 +9,7 @@
 
 pub mod anim;
 pub mod cmpkey;
+pub mod dmorph;
 pub mod hanim;
 pub mod quat;
 pub mod skin;
