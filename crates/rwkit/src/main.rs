@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod anim;
 mod check;
 mod convert;
+mod dmorph;
 mod export;
 mod info;
 mod pose;
@@ -65,6 +66,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Play a DMorph animation on a clump's delta-morph atomics to a time: each target's
+    /// contribution value.
+    Dmorph {
+        /// The clump (`.dff`) with DMorph geometry.
+        clump: PathBuf,
+        /// The DMorph animation (`.dma`).
+        anim: PathBuf,
+        /// The time in seconds from the start (finite, ≥ 0).
+        #[arg(long, allow_negative_numbers = true)]
+        time: f32,
+        /// Print JSON: {"time","atomics":[{"atomic","geometry","looped","targets":[{"index","name","value"}]}]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -90,6 +105,12 @@ fn main() -> ExitCode {
             time,
             json,
         } => pose::run(&clump, &anim, time, json),
+        Command::Dmorph {
+            clump,
+            anim,
+            time,
+            json,
+        } => dmorph::run(&clump, &anim, time, json),
         Command::Convert {
             input,
             output,

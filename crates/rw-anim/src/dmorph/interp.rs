@@ -124,6 +124,7 @@ impl DMorphInterpolator {
         }
         self.anim_time += dt;
         let mut looped = false;
+        #[allow(clippy::needless_range_loop)] // three parallel arrays by target index
         for i in 0..self.curr_frames.len() {
             if self.curr_frames[i] == NULL_FRAME {
                 continue;

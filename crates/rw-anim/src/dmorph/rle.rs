@@ -144,7 +144,7 @@ mod tests {
 
     #[test]
     fn encode_splits_runs_at_127() {
-        let (code, n) = encode(std::iter::repeat(true).take(130));
+        let (code, n) = encode(std::iter::repeat_n(true, 130));
         assert_eq!(code, vec![0xFF, 0x83]);
         assert_eq!(n, 130);
         let (code, n) = encode(std::iter::empty());

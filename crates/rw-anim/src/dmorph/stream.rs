@@ -177,8 +177,10 @@ fn on_atomic_loaded(a: &mut Atomic) {
     match a.extension.get_mut::<DMorphAtomic>() {
         Some(d) => d.initialized = true,
         None => {
-            let mut d = DMorphAtomic::default();
-            d.initialized = true;
+            let d = DMorphAtomic {
+                initialized: true,
+                ..DMorphAtomic::default()
+            };
             a.extension.set(DMORPH_PLUGIN_ID, Box::new(d));
         }
     }
