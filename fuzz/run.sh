@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Runs one cargo-fuzz target (clump, world, tex_dictionary, animation) for SECONDS (default
+# Runs one cargo-fuzz target (clump, world, tex_dictionary, animation, dmorph_animation) for SECONDS (default
 # 300), seeded with the corpus files of its kind up to 256 KiB, linked (never copied) into the
 # git-ignored fuzz/corpus/<target>/. Needs a nightly toolchain and cargo-fuzz
 # (`cargo install cargo-fuzz`). Crashes land in fuzz/artifacts/<target>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-target=${1:?usage: fuzz/run.sh clump|world|tex_dictionary|animation [seconds] [jobs]}
+target=${1:?usage: fuzz/run.sh clump|world|tex_dictionary|animation|dmorph_animation [seconds] [jobs]}
 seconds=${2:-300}
 corpus=${RWKIT_CORPUS:-../shared/corpus}
 case $target in
@@ -13,6 +13,7 @@ case $target in
   world) types="0b000000" ;;
   tex_dictionary) types="16000000" ;;
   animation) types="1b000000 2b000000" ;;
+  dmorph_animation) types="1e000000" ;;
   *) echo "unknown target $target" >&2; exit 2 ;;
 esac
 seeds=fuzz/corpus/$target

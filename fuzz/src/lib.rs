@@ -6,7 +6,10 @@
 //! A panic, a failed re-read or a non-idempotent write is a finding (libFuzzer reports the
 //! panic with the input). Errors from reading damaged input are the expected outcome.
 
-use rw_core::stream::ids::{ANIM_ANIMATION, CLUMP, TEX_DICTIONARY, UV_ANIM_DICT, WORLD};
+use rw_anim::dmorph::DMorphAnimation;
+use rw_core::stream::ids::{
+    ANIM_ANIMATION, CLUMP, DMORPH_ANIMATION, TEX_DICTIONARY, UV_ANIM_DICT, WORLD,
+};
 use rw_core::{Engine, RwFile};
 
 /// Which top-level reader a target drives.
@@ -20,13 +23,16 @@ pub enum Target {
     TexDictionary,
     /// `RtAnimAnimationStreamRead` (chunk 0x1B), or a UV-animation dictionary (0x2B) of them.
     Animation,
+    /// `RpDMorphAnimationStreamRead` (chunk 0x1E, `.dma`; rw-anim's `DMorphAnimation`).
+    DMorphAnimation,
 }
 
 impl Target {
     /// Every target, in the order of their names.
-    pub const ALL: [Target; 4] = [
+    pub const ALL: [Target; 5] = [
         Target::Animation,
         Target::Clump,
+        Target::DMorphAnimation,
         Target::TexDictionary,
         Target::World,
     ];
@@ -38,6 +44,7 @@ impl Target {
             Target::World => "world",
             Target::TexDictionary => "tex_dictionary",
             Target::Animation => "animation",
+            Target::DMorphAnimation => "dmorph_animation",
         }
     }
 
@@ -48,6 +55,7 @@ impl Target {
             Target::World => &[WORLD],
             Target::TexDictionary => &[TEX_DICTIONARY],
             Target::Animation => &[ANIM_ANIMATION, UV_ANIM_DICT],
+            Target::DMorphAnimation => &[DMORPH_ANIMATION],
         }
     }
 }
@@ -82,8 +90,15 @@ pub enum Outcome {
 /// again. Panics (the fuzzer's signal) when the written output does not read back or a second
 /// write differs from the first.
 pub fn run(target: Target, data: &[u8]) -> Outcome {
-    let engine = Engine::default();
     let input = as_target_input(target, data);
+    if target == Target::DMorphAnimation {
+        return run_dmorph_animation(&input);
+    }
+    let mut engine = Engine::default();
+    if target == Target::Clump {
+        // Clumps go through the typed RpDMorph geometry codec (0x122) too.
+        rw_anim::dmorph::attach(&mut engine).expect("a fresh engine takes RpDMorph");
+    }
     let Ok(read) = RwFile::read(&input, &engine) else {
         return Outcome::Rejected;
     };
@@ -97,6 +112,25 @@ pub fn run(target: Target, data: &[u8]) -> Outcome {
     match again.file.to_bytes(&engine) {
         Ok(b) => assert!(b == bytes, "{}: second write differs", target.name()),
         Err(e) => panic!("{}: re-read output does not write: {e}", target.name()),
+    }
+    Outcome::RoundTripped
+}
+
+/// The DMorph animation body: read, write, read the output, write again identically.
+fn run_dmorph_animation(input: &[u8]) -> Outcome {
+    let Ok(anim) = DMorphAnimation::from_bytes(input) else {
+        return Outcome::Rejected;
+    };
+    let Ok(bytes) = anim.to_bytes() else {
+        return Outcome::WriteRefused;
+    };
+    let again = match DMorphAnimation::from_bytes(&bytes) {
+        Ok(a) => a,
+        Err(e) => panic!("dmorph_animation: written output does not read back: {e}"),
+    };
+    match again.to_bytes() {
+        Ok(b) => assert!(b == bytes, "dmorph_animation: second write differs"),
+        Err(e) => panic!("dmorph_animation: re-read output does not write: {e}"),
     }
     Outcome::RoundTripped
 }
