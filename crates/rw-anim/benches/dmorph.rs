@@ -142,10 +142,13 @@ fn main() {
     g.throughput(Throughput::Elements(VERTICES as u64));
     for case in &cases {
         let mut applied = [0.0f32];
-        g.bench_function(format!("apply_delta_targets {} touched", case.label()), |b| {
-            b.iter(|| apply(case, &mut applied, &mut pos, &mut nrm));
-            black_box(&pos);
-        });
+        g.bench_function(
+            format!("apply_delta_targets {} touched", case.label()),
+            |b| {
+                b.iter(|| apply(case, &mut applied, &mut pos, &mut nrm));
+                black_box(&pos);
+            },
+        );
     }
     g.bench_function("baseline dense update (all vertices)", |b| {
         b.iter(|| dense(0.5, &mut pos, &mut nrm, &dense_p, &dense_n));

@@ -27,10 +27,7 @@ fn s(p: &Path) -> &str {
 /// face.dff and face.dma, under `models/` or not (the corpus README and folder disagree).
 fn face() -> Option<(PathBuf, PathBuf)> {
     let root = rw_corpus::root()?;
-    for dir in [
-        "rwsdk37/examples/dmorph/models",
-        "rwsdk37/examples/dmorph",
-    ] {
+    for dir in ["rwsdk37/examples/dmorph/models", "rwsdk37/examples/dmorph"] {
         let d = root.join(dir);
         if d.join("face.dff").is_file() {
             return Some((d.join("face.dff"), d.join("face.dma")));
@@ -88,7 +85,10 @@ fn at23_values_of_face() {
     let out = rwkit(&["dmorph", s(&dff), s(&dma), "--time", "0.3"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("rage01") && text.contains("smile01"), "{text}");
+    assert!(
+        text.contains("rage01") && text.contains("smile01"),
+        "{text}"
+    );
 }
 
 /// A hand-written .dma: one target sequence (0 → 1 over 2 s, then NULLFRAME) for a 2-target
@@ -108,15 +108,39 @@ fn hand_written_dma() {
     }
     st.extend(u32::MAX.to_le_bytes());
     let mut b = Vec::new();
-    for w in [0x1Eu32, st.len() as u32 + 12, 0x1C02_FFFF, 1, st.len() as u32, 0x1C02_FFFF] {
+    for w in [
+        0x1Eu32,
+        st.len() as u32 + 12,
+        0x1C02_FFFF,
+        1,
+        st.len() as u32,
+        0x1C02_FFFF,
+    ] {
         b.extend(w.to_le_bytes());
     }
     b.extend(st);
     let p = tmp("one.dma");
     std::fs::write(&p, &b).unwrap();
-    let vals = json_values(&rwkit(&["dmorph", s(&dff), s(&p), "--time", "0.5", "--json"]));
-    assert!((vals[0].1 - 0.25).abs() < 1e-6 && vals[1].1 == 0.0, "{vals:?}");
-    let vals = json_values(&rwkit(&["dmorph", s(&dff), s(&p), "--time", "1.5", "--json"]));
+    let vals = json_values(&rwkit(&[
+        "dmorph",
+        s(&dff),
+        s(&p),
+        "--time",
+        "0.5",
+        "--json",
+    ]));
+    assert!(
+        (vals[0].1 - 0.25).abs() < 1e-6 && vals[1].1 == 0.0,
+        "{vals:?}"
+    );
+    let vals = json_values(&rwkit(&[
+        "dmorph",
+        s(&dff),
+        s(&p),
+        "--time",
+        "1.5",
+        "--json",
+    ]));
     assert!((vals[0].1 - 0.75).abs() < 1e-6);
     let vals = json_values(&rwkit(&["dmorph", s(&dff), s(&p), "--time", "0", "--json"]));
     assert_eq!(vals[0].1, 0.0);
@@ -133,8 +157,14 @@ fn errors() {
         assert!(String::from_utf8_lossy(&out.stderr).contains("--time"));
     }
     // The animation and the clump swapped; a missing file; a zero-duration frame.
-    assert!(!rwkit(&["dmorph", s(&dma), s(&dff), "--time", "1"]).status.success());
-    assert!(!rwkit(&["dmorph", s(&dff), "/nonexistent.dma", "--time", "1"]).status.success());
+    assert!(!rwkit(&["dmorph", s(&dma), s(&dff), "--time", "1"])
+        .status
+        .success());
+    assert!(
+        !rwkit(&["dmorph", s(&dff), "/nonexistent.dma", "--time", "1"])
+            .status
+            .success()
+    );
     let mut bad = std::fs::read(&dma).unwrap();
     // T0 f0's duration: header 12 + struct header 12 + 16 + numFrames 4 + start, end.
     bad[12 + 12 + 16 + 4 + 8..][..4].copy_from_slice(&0f32.to_le_bytes());
