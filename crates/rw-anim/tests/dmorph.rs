@@ -1059,6 +1059,150 @@ fn add_time_into_a_tiny_cycle_after_a_long_frame() {
     assert!((0.0..=1.0).contains(&v[0]));
 }
 
+/// R-DM-13 with R-DM-16: transforming the base (RpGeometryTransform) and the deltas
+/// (TransformDMorphTargets) by the same matrix, then morphing, equals morphing then
+/// transforming — the deltas are object-space vectors.
+#[test]
+fn r_dm_13_transform_commutes_with_morphing() {
+    let mut m = RwMatrix::rotation(V3d::new(0.0, 0.0, 1.0), 30.0).unwrap();
+    m.scale(
+        V3d::new(2.0, 1.0, 0.5),
+        rw_core::matrix::CombineOp::Postconcat,
+    );
+    m.pos = V3d::new(1.0, -2.0, 3.0);
+    let values = [0.75, -0.5, 1.0];
+
+    let (mut a, _) = three_target_geometry();
+    let mut at = atomic();
+    atomic_initialize(&mut at);
+    atomic_get_dmorph_values(&mut at, &a).copy_from_slice(&values);
+    atomic_build(&at, &mut a).unwrap();
+    let morphed_then_moved: Vec<V3d> = a.morph_targets[0]
+        .vertices
+        .iter()
+        .map(|&v| m.transform_point(v))
+        .collect();
+
+    let (mut b, _) = three_target_geometry();
+    m.transform_points_in_place(&mut b.morph_targets[0].vertices);
+    geometry_transform_dmorph_targets(&mut b, &m).unwrap();
+    atomic_build(&at, &mut b).unwrap();
+    for (x, y) in b.morph_targets[0].vertices.iter().zip(&morphed_then_moved) {
+        assert!(vclose(*x, *y, 1e-4));
+    }
+}
+
+/// §5.3's procedural curved surface: a 12×12 grid over x, z ∈ [−20, 20] as 242 triangles of
+/// non-shared vertices (726), target A `y = 75·(rcol/11)²`, target B `y = 75·(rrow/11)²`,
+/// `rcol = col − 5.5`; with values [1, 0.5] every vertex is at `yA + 0.5·yB`.
+#[test]
+fn example_curved_surface() {
+    let mut corners = Vec::new();
+    for row in 0..11 {
+        for col in 0..11 {
+            for (r, c) in [(0, 0), (1, 0), (0, 1), (1, 0), (1, 1), (0, 1)] {
+                corners.push((row + r, col + c));
+            }
+        }
+    }
+    let nv = corners.len();
+    assert_eq!(nv, 726);
+    let at = |row: usize, col: usize, y: f32| {
+        V3d::new(
+            -20.0 + 40.0 * col as f32 / 11.0,
+            y,
+            -20.0 + 40.0 * row as f32 / 11.0,
+        )
+    };
+    let ya = |col: usize| 75.0 * ((col as f32 - 5.5) / 11.0).powi(2);
+    let mut g = Geometry::new(
+        nv,
+        242,
+        gf::POSITIONS | gf::LIGHT | gf::NORMALS | gf::PRELIT,
+    )
+    .unwrap();
+    for (k, &(row, col)) in corners.iter().enumerate() {
+        g.morph_targets[0].vertices[k] = at(row, col, 0.0);
+        g.morph_targets[0].normals[k] = V3d::Y;
+    }
+    let base = g.morph_targets[0].vertices.clone();
+    let normals = g.morph_targets[0].normals.clone();
+    let ta: Vec<V3d> = corners.iter().map(|&(r, c)| at(r, c, ya(c))).collect();
+    let tb: Vec<V3d> = corners.iter().map(|&(r, c)| at(r, c, ya(r))).collect();
+    geometry_create_dmorph_targets(&mut g, 2).unwrap();
+    for (i, t) in [&ta, &tb].into_iter().enumerate() {
+        geometry_add_dmorph_target(
+            &mut g,
+            i,
+            TargetArrays {
+                vertices: Some(t),
+                normals: Some(&normals),
+                ..Default::default()
+            },
+            gf::POSITIONS | gf::NORMALS,
+        )
+        .unwrap();
+        assert_eq!(geometry_get_dmorph_target(&g, i).unwrap().num_data(), nv);
+    }
+    let mut a = atomic();
+    atomic_initialize(&mut a);
+    atomic_get_dmorph_values(&mut a, &g).copy_from_slice(&[1.0, 0.5]);
+    atomic_build(&a, &mut g).unwrap();
+    for (k, &(row, col)) in corners.iter().enumerate() {
+        let want = at(row, col, ya(col) + 0.5 * ya(row));
+        assert!(
+            vclose(g.morph_targets[0].vertices[k], want, 1e-4),
+            "vertex {k}"
+        );
+        assert!(vclose(
+            g.morph_targets[0].vertices[k] - base[k],
+            V3d::new(0.0, want.y, 0.0),
+            1e-4
+        ));
+    }
+}
+
+/// R-DM-25: a clump written after morphing saves the morphed base (the contributions are
+/// baked in, and `has_applied_values` tells); atomic values are not saved.
+#[test]
+fn r_dm_25_what_is_saved() {
+    let Some(bytes) = corpus_file(&FACE_DFF) else {
+        return;
+    };
+    let e = engine();
+    let mut f = RwFile::read(&bytes, &e).unwrap().file;
+    let clump = f.clump_mut().unwrap();
+    let ai = (0..clump.atomics.len())
+        .find(|&i| {
+            clump
+                .atomic_geometry(i)
+                .is_some_and(|g| geometry_get_num_dmorph_targets(g) > 0)
+        })
+        .unwrap();
+    let gi = clump.atomics[ai].geometry as usize;
+    let g = clump.geometries()[gi].clone();
+    assert!(!geometry_dmorph(&g).unwrap().has_applied_values());
+    assert!(!dmorph::geometry_has_morph_conflict(&g));
+    atomic_get_dmorph_values(&mut clump.atomics[ai], &g)[1] = 1.0;
+    dmorph::clump_atomic_build(clump, ai).unwrap();
+    assert!(geometry_dmorph(&clump.geometries()[gi])
+        .unwrap()
+        .has_applied_values());
+    let morphed = clump.geometries()[gi].morph_targets[0].vertices.clone();
+    let written = f.to_bytes(&e).unwrap();
+    assert_ne!(written, bytes);
+    assert_eq!(written.len(), bytes.len());
+    let mut back = RwFile::read(&written, &e).unwrap().file;
+    let c2 = back.clump_mut().unwrap();
+    assert_eq!(c2.geometries()[gi].morph_targets[0].vertices, morphed);
+    let g2 = c2.geometries()[gi].clone();
+    assert_eq!(
+        atomic_get_dmorph_values(&mut c2.atomics[ai], &g2),
+        &[0.0, 0.0]
+    );
+    assert!(!geometry_dmorph(&g2).unwrap().has_applied_values());
+}
+
 // ---------------------------------------------------------------------------------------
 // Exporter helpers
 

@@ -36,6 +36,12 @@ impl DMorphGeometry {
         &self.curr_values
     }
 
+    /// Whether any target's contribution is baked into the base (`currValues ≠ 0`): writing
+    /// the geometry now saves the morphed base (R-DM-25, §8 item 32 c) — worth a warning.
+    pub fn has_applied_values(&self) -> bool {
+        self.curr_values.iter().any(|&v| v != 0.0)
+    }
+
     /// The streamed size of the extension (§4.6): `4 + Σ target sizes`.
     pub fn stream_size(&self) -> usize {
         4 + self
@@ -217,4 +223,12 @@ pub fn geometry_apply_dmorph_values(geometry: &mut Geometry, values: &[f32]) -> 
         curr_values,
     } = d;
     super::apply::apply_delta_targets(targets, curr_values, values, &mut out)
+}
+
+/// Whether the geometry carries both an RpMorph (0x105) and an RpDMorph (0x122) extension:
+/// the two are mutually exclusive (§8 item 43); such a geometry deserves a warning.
+pub fn geometry_has_morph_conflict(geometry: &Geometry) -> bool {
+    const MORPH_PLUGIN_ID: u32 = 0x105;
+    geometry.extension.entry(MORPH_PLUGIN_ID).is_some()
+        && geometry.extension.entry(DMORPH_PLUGIN_ID).is_some()
 }

@@ -39,8 +39,8 @@ pub use export::{dense_deltas, sample_weights, DenseTarget};
 pub use geometry::{
     geometry_add_dmorph_target, geometry_apply_dmorph_values, geometry_create_dmorph_targets,
     geometry_destroy_dmorph_targets, geometry_dmorph, geometry_get_dmorph_target,
-    geometry_get_dmorph_target_mut, geometry_get_num_dmorph_targets, geometry_remove_dmorph_target,
-    geometry_transform_dmorph_targets, DMorphGeometry,
+    geometry_get_dmorph_target_mut, geometry_get_num_dmorph_targets, geometry_has_morph_conflict,
+    geometry_remove_dmorph_target, geometry_transform_dmorph_targets, DMorphGeometry,
 };
 pub use interp::DMorphInterpolator;
 pub use stream::{attach, DMorphAtomicCodec, DMorphGeometryCodec};
