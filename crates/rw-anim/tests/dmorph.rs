@@ -1271,6 +1271,53 @@ fn sample_weights_follow_at23() {
     assert!(sample_weights(&anim, 2, &[f32::NAN]).is_err());
 }
 
+/// face.dma's sequences last 2.0 s per cycle (§4.8); the boundaries of one cycle are
+/// 0, 19/30, 31/30, 42/30, 2.0 for both targets.
+#[test]
+fn boundary_times_and_sequence_duration() {
+    let anim = face_table_anim();
+    for t in 0..2 {
+        assert!(close(
+            dmorph::sequence_duration(&anim, t).unwrap(),
+            2.0,
+            1e-6
+        ));
+    }
+    let times = dmorph::boundary_times(&anim, 2.0).unwrap();
+    let want = [0.0, 19.0 / 30.0, 31.0 / 30.0, 42.0 / 30.0, 2.0];
+    assert_eq!(times.len(), want.len(), "{times:?}");
+    for (a, b) in times.iter().zip(want) {
+        assert!(close(*a, b, 1e-5), "{times:?}");
+    }
+    // Sampled there, the weights are the frames' start/end values.
+    let w = sample_weights(&Arc::new(anim.clone()), 2, &times).unwrap();
+    let want_w = [[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0], [0.0, 0.0]];
+    for (row, want) in w.iter().zip(want_w) {
+        assert!(
+            close(row[0], want[0], 1e-5) && close(row[1], want[1], 1e-5),
+            "{w:?}"
+        );
+    }
+    // Two cycles: 9 distinct times.
+    assert_eq!(dmorph::boundary_times(&anim, 4.0).unwrap().len(), 9);
+    // A sequence ending in NULLFRAME stops; absent sequences have no duration.
+    let mut a = DMorphAnimation::create(2).unwrap();
+    a.create_frames(0, 1).unwrap();
+    a.frame_set(0, 0, 0.0, 1.0, 1.5, NULL_FRAME).unwrap();
+    assert_eq!(dmorph::sequence_duration(&a, 0), Some(1.5));
+    assert_eq!(dmorph::sequence_duration(&a, 1), None);
+    assert_eq!(
+        dmorph::boundary_times(&a, 10.0).unwrap(),
+        vec![0.0, 1.5, 10.0]
+    );
+    assert!(dmorph::boundary_times(&a, f32::NAN).is_err());
+    // Tiny frames over a long time: refused rather than huge.
+    let mut tiny = DMorphAnimation::create(1).unwrap();
+    tiny.create_frames(0, 1).unwrap();
+    tiny.frame_set(0, 0, 0.0, 1.0, 1e-6, 0).unwrap();
+    assert!(dmorph::boundary_times(&tiny, 1e6).is_err());
+}
+
 // ---------------------------------------------------------------------------------------
 // Hostile input
 

@@ -97,3 +97,64 @@ pub fn sample_weights(
         })
         .collect()
 }
+
+/// The most boundary times [`boundary_times`] returns.
+pub const MAX_BOUNDARY_TIMES: usize = 1 << 20;
+
+/// The time one pass of a target's sequence takes: from frame 0, following `next`, until the
+/// sequence comes back to frame 0 (a cycle: the period of the target's weight) or ends in
+/// NULLFRAME. `None` for an absent sequence or one that cycles without returning to frame 0
+/// (then the time to first reach the cycle plus one turn of it is not a period).
+pub fn sequence_duration(animation: &DMorphAnimation, target: usize) -> Option<f32> {
+    let frames = animation.frames(target);
+    let mut f = 0usize;
+    let mut sum = 0.0f32;
+    for _ in 0..frames.len() {
+        let fr = frames.get(f)?;
+        sum += fr.duration;
+        match fr.next_frame {
+            super::NULL_FRAME | 0 => return Some(sum),
+            n => f = n as usize,
+        }
+    }
+    None
+}
+
+/// Every time in `0..=end` at which some target of `animation` crosses a frame boundary
+/// (played from SetAnimation), plus 0 and `end`, sorted without duplicates. The weights are
+/// linear between these times, so sampling them there ([`sample_weights`]) and interpolating
+/// linearly (glTF `LINEAR`) reproduces the animation exactly, up to the steps where a frame's
+/// end value differs from its successor's start value. `end` must be finite and ≥ 0; more
+/// than [`MAX_BOUNDARY_TIMES`] times is an error.
+pub fn boundary_times(animation: &DMorphAnimation, end: f32) -> Result<Vec<f32>> {
+    if !(end.is_finite() && end >= 0.0) {
+        return Err(Error::usage(format!(
+            "boundary times: end {end} (must be finite and ≥ 0)"
+        )));
+    }
+    let mut out = vec![0.0, end];
+    for target in 0..animation.num_dmorph_targets() {
+        let frames = animation.frames(target);
+        let mut f = 0usize;
+        let mut t = 0.0f64;
+        while let Some(fr) = frames.get(f) {
+            t += f64::from(fr.duration);
+            if t >= f64::from(end) {
+                break;
+            }
+            out.push(t as f32);
+            if out.len() > MAX_BOUNDARY_TIMES {
+                return Err(Error::usage(format!(
+                    "boundary times: more than {MAX_BOUNDARY_TIMES} up to {end} s"
+                )));
+            }
+            if fr.next_frame == super::NULL_FRAME {
+                break;
+            }
+            f = fr.next_frame as usize;
+        }
+    }
+    out.sort_by(f32::total_cmp);
+    out.dedup();
+    Ok(out)
+}

@@ -35,7 +35,7 @@ pub use atomic::{
     atomic_set_anim_frame_time, atomic_set_anim_loop_callback, atomic_set_animation,
     clump_atomic_build, DMorphAtomic, LoopCallback,
 };
-pub use export::{dense_deltas, sample_weights, DenseTarget};
+pub use export::{boundary_times, dense_deltas, sample_weights, sequence_duration, DenseTarget};
 pub use geometry::{
     geometry_add_dmorph_target, geometry_apply_dmorph_values, geometry_create_dmorph_targets,
     geometry_destroy_dmorph_targets, geometry_dmorph, geometry_get_dmorph_target,
