@@ -42,6 +42,15 @@ pub fn check_bytes(bytes: &[u8]) -> Result<Vec<String>, String> {
     if let Some(d) = out.diagnostics.iter().find(|d| d.invalid) {
         return Err(d.to_string());
     }
+    // DMorph animations (0x1E) are kept raw by rw-core; rw-anim validates them.
+    for o in &out.file.objects {
+        if let rw_core::Object::Other(c) = o {
+            if c.type_id == rw_anim::dmorph::DMORPH_ANIMATION_ID {
+                rw_anim::dmorph::DMorphAnimation::from_chunk(c)
+                    .map_err(|e| format!("dmorph animation: {e}"))?;
+            }
+        }
+    }
     // Writing back must succeed and reproduce the input.
     let back = out.file.to_bytes(&engine).map_err(|e| e.to_string())?;
     if back != bytes {

@@ -140,7 +140,25 @@ fn object_summary(o: &Object) -> Value {
             "type": s.spline_type,
             "control_points": s.points.len(),
         }),
+        Object::Other(c) if c.type_id == rw_anim::dmorph::DMORPH_ANIMATION_ID => {
+            dmorph_anim_summary(c)
+        }
         Object::Other(c) => json!({"kind": chunk_label(c.type_id), "size": c.size()}),
+    }
+}
+
+/// A DMorph animation (0x1E, decoded by rw-anim): frames per target sequence.
+fn dmorph_anim_summary(c: &Chunk) -> Value {
+    match rw_anim::dmorph::DMorphAnimation::from_chunk(c) {
+        Ok(a) => json!({
+            "kind": "dmorph animation",
+            "targets": a.num_dmorph_targets(),
+            "frames": (0..a.num_dmorph_targets()).map(|t| a.num_frames(t)).collect::<Vec<_>>(),
+            "cycle_durations": (0..a.num_dmorph_targets())
+                .map(|t| rw_anim::dmorph::sequence_duration(&a, t))
+                .collect::<Vec<_>>(),
+        }),
+        Err(e) => json!({"kind": "dmorph animation", "size": c.size(), "error": e.to_string()}),
     }
 }
 

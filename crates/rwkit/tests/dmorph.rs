@@ -146,6 +146,22 @@ fn hand_written_dma() {
     assert_eq!(vals[0].1, 0.0);
 }
 
+/// `rwkit info` summarises a .dma: targets, frames per target, cycle durations (§4.8: 2
+/// targets of 4 frames, 2.0 s cycles).
+#[test]
+fn info_summarises_dma() {
+    let Some((_, dma)) = face() else {
+        return;
+    };
+    let out = rwkit(&["info", s(&dma), "--json"]);
+    assert!(out.status.success());
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let text = v.to_string();
+    assert!(text.contains("\"targets\":2"), "{text}");
+    assert!(text.contains("\"frames\":[4,4]"), "{text}");
+    assert!(text.contains("\"cycle_durations\":[2.0"), "{text}");
+}
+
 #[test]
 fn errors() {
     let Some((dff, dma)) = face() else {
@@ -173,6 +189,11 @@ fn errors() {
     let out = rwkit(&["dmorph", s(&dff), s(&p), "--time", "1"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("duration"));
+    // `rwkit check` rejects it too, and accepts the real file.
+    let out = rwkit(&["check", s(&p)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("dmorph animation"));
+    assert!(rwkit(&["check", s(&dma)]).status.success());
     // A clump without DMorph geometry.
     let root = rw_corpus::root().unwrap();
     let plain = root.join("rwsdk37/examples/hanim1/models/clump.dff");
