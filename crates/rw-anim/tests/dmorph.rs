@@ -1017,6 +1017,61 @@ fn r_dm_24_atomic_clone_copies_values_not_animation() {
     ));
 }
 
+/// A loop callback that calls AddTime on its atomic (which loops again): it is not re-entered,
+/// so this ends, with one call, and the callback stays installed.
+#[test]
+fn loop_callback_calling_add_time_does_not_recurse() {
+    let g = two_target_geometry();
+    let mut a = atomic();
+    atomic_set_animation(&mut a, &g, Some(Arc::new(face_table_anim()))).unwrap();
+    let count = Arc::new(AtomicUsize::new(0));
+    let c = Arc::clone(&count);
+    atomic_set_anim_loop_callback(
+        &mut a,
+        Some(Arc::new(move |at: &mut Atomic| {
+            c.fetch_add(1, Ordering::SeqCst);
+            atomic_add_time(at, 2.0).unwrap();
+        })),
+    );
+    atomic_add_time(&mut a, 2.1).unwrap();
+    assert_eq!(count.load(Ordering::SeqCst), 1);
+    assert!(close(atomic_get_anim_time(&a).unwrap(), 4.1, 1e-5));
+    assert!(dmorph::atomic_get_anim_loop_callback(&a).is_some());
+    atomic_add_time(&mut a, 2.0).unwrap();
+    assert_eq!(count.load(Ordering::SeqCst), 2);
+}
+
+/// R-DM-1: overlapping targets (both move vertex 1) apply together: the moves add up.
+#[test]
+fn r_dm_1_overlapping_targets_add_up() {
+    let mut g = base_geometry(3, 0);
+    let base = g.morph_targets[0].vertices.clone();
+    geometry_create_dmorph_targets(&mut g, 2).unwrap();
+    for (i, d) in [V3d::new(0.0, 1.0, 0.0), V3d::new(0.0, 0.0, 2.0)]
+        .iter()
+        .enumerate()
+    {
+        let mut t = base.clone();
+        t[1] += *d;
+        if i == 1 {
+            t[2] += *d;
+        }
+        let arr = TargetArrays {
+            vertices: Some(&t),
+            ..Default::default()
+        };
+        geometry_add_dmorph_target(&mut g, i, arr, gf::POSITIONS).unwrap();
+    }
+    let mut a = atomic();
+    atomic_initialize(&mut a);
+    atomic_get_dmorph_values(&mut a, &g).copy_from_slice(&[0.5, 0.5]);
+    atomic_build(&a, &mut g).unwrap();
+    let v = &g.morph_targets[0].vertices;
+    assert_eq!(v[0], base[0]);
+    assert_eq!(v[1], base[1] + V3d::new(0.0, 0.5, 1.0));
+    assert_eq!(v[2], base[2] + V3d::new(0.0, 0.0, 1.0));
+}
+
 /// A .dma frame sequence that is one long cycle of tiny frames and an enormous time: AddTime
 /// skips whole cycles and ends quickly with the value stepping would give.
 #[test]

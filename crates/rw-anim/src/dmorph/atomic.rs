@@ -158,13 +158,20 @@ pub fn atomic_get_animation(atomic: &Atomic) -> Option<&Arc<DMorphAnimation>> {
 }
 
 /// `RpDMorphAtomicAddTime(atomic, dt)` (R-DM-18, R-DM-19): advances the animation, then calls
-/// the loop callback once if any target looped. Needs an animation; `dt` finite and ≥ 0.
+/// the loop callback once if any target looped. Needs an animation; `dt` finite and ≥ 0. An
+/// AddTime made by the callback itself does not call it again.
 pub fn atomic_add_time(atomic: &mut Atomic, dt: f32) -> Result<()> {
     let (interp, values) = interp_mut(atomic, "RpDMorphAtomicAddTime")?;
     let looped = interp.add_time(dt, values)?;
     if looped {
-        if let Some(cb) = state_mut(atomic).loop_callback.clone() {
+        // The callback is taken out while it runs, so an AddTime it makes on the atomic cannot
+        // call it again (no unbounded recursion); it is put back unless it installed another.
+        if let Some(cb) = state_mut(atomic).loop_callback.take() {
             cb(atomic);
+            let slot = &mut state_mut(atomic).loop_callback;
+            if slot.is_none() {
+                *slot = Some(cb);
+            }
         }
     }
     Ok(())
