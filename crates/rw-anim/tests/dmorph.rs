@@ -96,6 +96,22 @@ fn face_table_anim() -> DMorphAnimation {
     a
 }
 
+/// face.dff read with RpDMorph attached, with the index of its DMorph atomic and of that
+/// atomic's geometry.
+fn read_face(bytes: &[u8], e: &Engine) -> (RwFile, usize, usize) {
+    let f = RwFile::read(bytes, e).unwrap().file;
+    let clump = f.clump().unwrap();
+    let ai = (0..clump.atomics.len())
+        .find(|&i| {
+            clump
+                .atomic_geometry(i)
+                .is_some_and(|g| geometry_get_num_dmorph_targets(g) > 0)
+        })
+        .expect("face.dff has a DMorph atomic");
+    let gi = clump.atomics[ai].geometry as usize;
+    (f, ai, gi)
+}
+
 fn two_target_geometry() -> Geometry {
     let mut g = base_geometry(4, gf::NORMALS);
     geometry_create_dmorph_targets(&mut g, 2).unwrap();
@@ -486,17 +502,9 @@ fn at26_stream_loaded_atomics_are_initialised() {
         return;
     };
     let e = engine();
-    let mut f = RwFile::read(&bytes, &e).unwrap().file;
+    let (mut f, ai, gi) = read_face(&bytes, &e);
     let clump = f.clump_mut().unwrap();
-    let ai = (0..clump.atomics.len())
-        .find(|&i| {
-            clump
-                .atomic_geometry(i)
-                .is_some_and(|g| geometry_get_num_dmorph_targets(g) > 0)
-        })
-        .expect("face.dff has a DMorph atomic");
     assert!(atomic_is_initialized(&clump.atomics[ai]));
-    let gi = clump.atomics[ai].geometry as usize;
     let before = clump.geometries()[gi].morph_targets[0].vertices.clone();
     let g = clump.geometries()[gi].clone();
     atomic_get_dmorph_values(&mut clump.atomics[ai], &g)[0] = 1.0;
@@ -1225,16 +1233,8 @@ fn r_dm_25_what_is_saved() {
         return;
     };
     let e = engine();
-    let mut f = RwFile::read(&bytes, &e).unwrap().file;
+    let (mut f, ai, gi) = read_face(&bytes, &e);
     let clump = f.clump_mut().unwrap();
-    let ai = (0..clump.atomics.len())
-        .find(|&i| {
-            clump
-                .atomic_geometry(i)
-                .is_some_and(|g| geometry_get_num_dmorph_targets(g) > 0)
-        })
-        .unwrap();
-    let gi = clump.atomics[ai].geometry as usize;
     let g = clump.geometries()[gi].clone();
     assert!(!geometry_dmorph(&g).unwrap().has_applied_values());
     assert!(!dmorph::geometry_has_morph_conflict(&g));
