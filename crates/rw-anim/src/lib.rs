@@ -2,7 +2,8 @@
 //!
 //! Part C of the User Guide Volume II: quaternions (RtQuat), slerps (RtSlerp), the animation
 //! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey) and
-//! skinning (RpSkin), on rw-core's streams and plugin registry.
+//! skinning (RpSkin), on rw-core's streams and plugin registry; and delta morphing (RpDMorph,
+//! Part D chapter 21).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

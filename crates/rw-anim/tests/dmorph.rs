@@ -1547,6 +1547,28 @@ proptest! {
         let _ = DMorphAnimation::from_bytes(&d);
     }
 
+    /// Random frame graphs (any next links, tiny to long durations) and random times: AddTime
+    /// always returns, never errs, and keeps values between the frames' start and end values.
+    #[test]
+    fn random_animations_always_advance(
+        frames in proptest::collection::vec((0.0f32..1.0, 0.0f32..1.0, 1e-4f32..10.0, 0u32..6), 1..6),
+        times in proptest::collection::vec(0.0f32..1.0e6, 1..8),
+    ) {
+        let n = frames.len();
+        let mut a = DMorphAnimation::create(1).unwrap();
+        a.create_frames(0, n).unwrap();
+        for (i, &(s, e, d, next)) in frames.iter().enumerate() {
+            let next = if next as usize >= n { NULL_FRAME } else { next };
+            a.frame_set(0, i, s, e, d, next).unwrap();
+        }
+        let mut v = [0.0f32];
+        let mut interp = DMorphInterpolator::new(Arc::new(a), &mut v);
+        for t in times {
+            interp.add_time(t, &mut v).unwrap();
+            prop_assert!(v[0].is_finite() && (-1e-3..=1.001).contains(&v[0]), "{}", v[0]);
+        }
+    }
+
     /// Whatever a generated target looks like, the application equals base + value·Δ at the
     /// delta vertices and leaves the others.
     #[test]
