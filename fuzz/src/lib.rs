@@ -10,7 +10,10 @@
 //! world-sector codecs run on every clump and world; the `uv_anim_dict` target reads UV
 //! animation dictionaries into typed RpUVAnim entries (`RtDictSchemaStreamReadDict`).
 
-use rw_core::stream::ids::{ANIM_ANIMATION, CLUMP, TEX_DICTIONARY, UV_ANIM_DICT, WORLD};
+use rw_anim::dmorph::DMorphAnimation;
+use rw_core::stream::ids::{
+    ANIM_ANIMATION, CLUMP, DMORPH_ANIMATION, TEX_DICTIONARY, UV_ANIM_DICT, WORLD,
+};
 use rw_core::{Engine, RwFile};
 
 /// Which top-level reader a target drives.
@@ -26,13 +29,16 @@ pub enum Target {
     Animation,
     /// `RtDictSchemaStreamReadDict` with RpUVAnim's schema (chunk 0x2B, typed entries).
     UvAnimDict,
+    /// `RpDMorphAnimationStreamRead` (chunk 0x1E, `.dma`; rw-anim's `DMorphAnimation`).
+    DMorphAnimation,
 }
 
 impl Target {
     /// Every target, in the order of their names.
-    pub const ALL: [Target; 5] = [
+    pub const ALL: [Target; 6] = [
         Target::Animation,
         Target::Clump,
+        Target::DMorphAnimation,
         Target::TexDictionary,
         Target::UvAnimDict,
         Target::World,
@@ -46,6 +52,7 @@ impl Target {
             Target::TexDictionary => "tex_dictionary",
             Target::Animation => "animation",
             Target::UvAnimDict => "uv_anim_dict",
+            Target::DMorphAnimation => "dmorph_animation",
         }
     }
 
@@ -57,6 +64,7 @@ impl Target {
             Target::TexDictionary => &[TEX_DICTIONARY],
             Target::Animation => &[ANIM_ANIMATION, UV_ANIM_DICT],
             Target::UvAnimDict => &[UV_ANIM_DICT],
+            Target::DMorphAnimation => &[DMORPH_ANIMATION],
         }
     }
 }
@@ -91,8 +99,11 @@ pub enum Outcome {
 /// again. Panics (the fuzzer's signal) when the written output does not read back or a second
 /// write differs from the first.
 pub fn run(target: Target, data: &[u8]) -> Outcome {
-    let engine = engine();
     let input = as_target_input(target, data);
+    if target == Target::DMorphAnimation {
+        return run_dmorph_animation(&input);
+    }
+    let engine = engine();
     if target == Target::UvAnimDict {
         return run_uv_anim_dict(&engine, &input);
     }
@@ -113,9 +124,11 @@ pub fn run(target: Target, data: &[u8]) -> Outcome {
     Outcome::RoundTripped
 }
 
-/// An engine with the core plugins, RpMatFX and RpUVAnim.
+/// An engine with the core plugins, RpMatFX, RpUVAnim and RpDMorph (so clumps go through the
+/// typed 0x122 geometry codec too).
 fn engine() -> Engine {
     let mut e = Engine::init();
+    rw_anim::dmorph::attach(&mut e).expect("a fresh engine takes RpDMorph");
     rw_fx::matfx::attach(&mut e).expect("RpMatFX attaches to a new engine");
     rw_fx::uvanim::attach(&mut e).expect("RpUVAnim attaches after RpMatFX");
     e
@@ -148,6 +161,25 @@ fn run_uv_anim_dict(engine: &Engine, input: &[u8]) -> Outcome {
     }
     schema.destroy_dict(id);
     schema.destroy_dict(again);
+    Outcome::RoundTripped
+}
+
+/// The DMorph animation body: read, write, read the output, write again identically.
+fn run_dmorph_animation(input: &[u8]) -> Outcome {
+    let Ok(anim) = DMorphAnimation::from_bytes(input) else {
+        return Outcome::Rejected;
+    };
+    let Ok(bytes) = anim.to_bytes() else {
+        return Outcome::WriteRefused;
+    };
+    let again = match DMorphAnimation::from_bytes(&bytes) {
+        Ok(a) => a,
+        Err(e) => panic!("dmorph_animation: written output does not read back: {e}"),
+    };
+    match again.to_bytes() {
+        Ok(b) => assert!(b == bytes, "dmorph_animation: second write differs"),
+        Err(e) => panic!("dmorph_animation: re-read output does not write: {e}"),
+    }
     Outcome::RoundTripped
 }
 
