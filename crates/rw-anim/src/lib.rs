@@ -1,8 +1,8 @@
 //! # rw-anim — RenderWare Graphics animation in Rust
 //!
 //! Part C of the User Guide Volume II: quaternions (RtQuat), slerps (RtSlerp), the animation
-//! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey) and
-//! skinning (RpSkin), on rw-core's streams and plugin registry.
+//! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey),
+//! skinning (RpSkin) and morph-target animation (RpMorph), on rw-core's streams and plugin registry.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -10,6 +10,7 @@
 pub mod anim;
 pub mod cmpkey;
 pub mod hanim;
+pub mod morph;
 pub mod quat;
 pub mod skin;
 pub mod slerp;

@@ -43,10 +43,23 @@ pub struct Atomic {
     pub(crate) world_sphere: Option<Sphere>,
 }
 
-/// `RpInterpolator` (`RpInterpolatorSetStartMorphTarget`, `RpInterpolatorSetEndMorphTarget`): which morph targets an atomic blends and where between them it is
+/// `RpInterpolatorFlag` values of [`Interpolator::flags`].
+pub mod interpolator_flags {
+    /// `rpINTERPOLATORDIRTYINSTANCE`: the instanced (morphed) vertices are stale.
+    pub const DIRTY_INSTANCE: u32 = 0x01;
+    /// `rpINTERPOLATORDIRTYSPHERE`: the atomic's bounding sphere is stale.
+    pub const DIRTY_SPHERE: u32 = 0x02;
+    /// `rpINTERPOLATORNOFRAMEDIRTY`: setters do not mark the atomic's frame dirty.
+    pub const NO_FRAME_DIRTY: u32 = 0x04;
+}
+
+/// `RpInterpolator`: which morph targets an atomic blends and where between them it is
 /// (`RpInterpolatorSetStartMorphTarget`, `…SetEndMorphTarget`, `…SetValue`, `…SetScale`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interpolator {
+    /// `RpInterpolatorFlag` bits ([`interpolator_flags`]); every setter ORs DIRTYINSTANCE
+    /// and DIRTYSPHERE. New atomics start with both.
+    pub flags: u32,
     /// Start target index.
     pub start_morph_target: u16,
     /// End target index.
@@ -55,13 +68,14 @@ pub struct Interpolator {
     pub time: f32,
     /// `RpInterpolatorGetScale`: the time it takes to go from start to end.
     pub scale: f32,
-    /// Position between the targets, `time / scale` in 0..1.
+    /// Position between the targets, `time / scale` (not clamped; 0 when the scale is 0).
     pub position: f32,
 }
 
 impl Default for Interpolator {
     fn default() -> Self {
         Interpolator {
+            flags: interpolator_flags::DIRTY_INSTANCE | interpolator_flags::DIRTY_SPHERE,
             start_morph_target: 0,
             end_morph_target: 0,
             time: 0.0,
@@ -72,6 +86,8 @@ impl Default for Interpolator {
 }
 
 impl Interpolator {
+    const DIRTY: u32 = interpolator_flags::DIRTY_INSTANCE | interpolator_flags::DIRTY_SPHERE;
+
     /// `RpInterpolatorSetValue`: sets the time and the position `time / scale`.
     pub fn set_value(&mut self, time: f32) {
         self.time = time;
@@ -80,12 +96,25 @@ impl Interpolator {
         } else {
             0.0
         };
+        self.flags |= Self::DIRTY;
     }
 
     /// `RpInterpolatorSetScale`.
     pub fn set_scale(&mut self, scale: f32) {
         self.scale = scale;
         self.set_value(self.time);
+    }
+
+    /// `RpInterpolatorSetStartMorphTarget`.
+    pub fn set_start_morph_target(&mut self, target: u16) {
+        self.start_morph_target = target;
+        self.flags |= Self::DIRTY;
+    }
+
+    /// `RpInterpolatorSetEndMorphTarget`.
+    pub fn set_end_morph_target(&mut self, target: u16) {
+        self.end_morph_target = target;
+        self.flags |= Self::DIRTY;
     }
 }
 

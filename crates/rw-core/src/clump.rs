@@ -206,35 +206,26 @@ impl Clump {
     }
 
     /// `RpAtomicGetBoundingSphere` for atomic `i`: its geometry's morph-target sphere, or
-    /// the component-wise lerp of the interpolator's start and end targets (R-AC-4).
+    /// the component-wise lerp of the interpolator's start and end targets (R-AC-4, R-MO-10:
+    /// [`Geometry::interpolated_bounding_sphere`]).
     pub fn atomic_bounding_sphere(&self, i: usize) -> Option<Sphere> {
         let a = self.atomics.get(i)?;
         if let Some(s) = a.bounding_sphere {
             return Some(s);
         }
-        let g = self.atomic_geometry(i)?;
-        let ip = &a.interpolator;
-        let start = g
-            .morph_targets
-            .get(ip.start_morph_target as usize)?
-            .bounding_sphere;
-        let end = g
-            .morph_targets
-            .get(ip.end_morph_target as usize)
-            .map_or(start, |t| t.bounding_sphere);
-        let t = ip.position;
-        Some(Sphere {
-            center: start.center.lerp(end.center, t),
-            radius: start.radius + (end.radius - start.radius) * t,
-        })
+        self.atomic_geometry(i)?
+            .interpolated_bounding_sphere(&a.interpolator)
     }
 
     /// `RpAtomicGetWorldBoundingSphere` for atomic `i` (R-AC-4): the object sphere's centre
     /// through the frame's LTM, the radius scaled by the LTM's largest row length. Cached
     /// until a frame sync marks it dirty.
     pub fn atomic_world_bounding_sphere(&mut self, i: usize) -> Result<Sphere> {
+        let sphere_dirty = self.atomics.get(i).is_some_and(|a| {
+            a.interpolator.flags & crate::atomic::interpolator_flags::DIRTY_SPHERE != 0
+        });
         if let Some(s) = self.atomics.get(i).and_then(|a| a.world_sphere) {
-            if self.frames.dirty_roots().is_empty() {
+            if !sphere_dirty && self.frames.dirty_roots().is_empty() {
                 return Ok(s);
             }
         }
@@ -248,7 +239,9 @@ impl Clump {
             center: ltm.transform_point(sphere.center),
             radius: sphere.radius * scale,
         };
-        self.atomics[i].world_sphere = Some(world);
+        let a = &mut self.atomics[i];
+        a.world_sphere = Some(world);
+        a.interpolator.flags &= !crate::atomic::interpolator_flags::DIRTY_SPHERE;
         Ok(world)
     }
 

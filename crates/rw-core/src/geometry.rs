@@ -2,6 +2,7 @@
 //! chunk (0x0F, L-8) with its format flags, prelight colours, texture coordinate sets,
 //! triangles, morph targets and material list (`RpGeometryStreamRead/Write/GetSize`).
 
+use crate::atomic::Interpolator;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::material::MaterialList;
@@ -287,6 +288,39 @@ impl Geometry {
     /// `RpGeometrySetFlags`: changes bits 0–7 only.
     pub fn set_flags(&mut self, f: u32) {
         self.format = (self.format & !0xFF) | (f & 0xFF);
+    }
+
+    /// The morph targets an `RpInterpolator` blends (R-MO-10): `(start, end)`, or
+    /// `(start, start)` when they are equal, or `(0, 0)` when either index is past the
+    /// geometry's targets (no interpolation). `None` for a geometry without targets.
+    pub fn interpolation_targets(&self, ip: &Interpolator) -> Option<(usize, usize)> {
+        let n = self.morph_targets.len();
+        let (s, e) = (ip.start_morph_target as usize, ip.end_morph_target as usize);
+        if n == 0 {
+            None
+        } else if s >= n || e >= n {
+            Some((0, 0))
+        } else {
+            Some((s, e))
+        }
+    }
+
+    /// The interpolated bounding sphere of an atomic with interpolator `ip` (R-MO-10, as
+    /// `RpAtomicGetBoundingSphere` of a morphing atomic): centre and radius lerped
+    /// component-wise from the start to the end target's stored sphere with
+    /// `f = value / scale`, not clamped (see [`Geometry::interpolation_targets`]).
+    pub fn interpolated_bounding_sphere(&self, ip: &Interpolator) -> Option<Sphere> {
+        let (s, e) = self.interpolation_targets(ip)?;
+        let start = self.morph_targets[s].bounding_sphere;
+        if s == e {
+            return Some(start);
+        }
+        let end = self.morph_targets[e].bounding_sphere;
+        let f = ip.position;
+        Some(Sphere {
+            center: start.center + (end.center - start.center) * f,
+            radius: start.radius + (end.radius - start.radius) * f,
+        })
     }
 
     /// Whether the geometry is platform native (`rpGEOMETRYNATIVE`).
