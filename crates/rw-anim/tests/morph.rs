@@ -919,8 +919,23 @@ fn morph_vertices_job() {
     let mut out = [V3d::ZERO; 2];
     morph_vertices(&s, &e, 0.25, &mut out).unwrap();
     assert_eq!(out, [V3d::new(1.5, 2.0, 2.0), V3d::new(-0.5, 1.0, 6.0)]);
-    assert!(morph_vertices(&s, &e[..1], 0.5, &mut out).is_err());
-    assert!(morph_vertices(&s, &e, 0.5, &mut out[..1]).is_err());
+    // 4-vector blocks and the remainder: every float is the same lerp (t = 0.5 of integer
+    // values is exact).
+    let s: Vec<V3d> = (0..11)
+        .map(|i| V3d::new(i as f32, -(i as f32), 2.0))
+        .collect();
+    let e: Vec<V3d> = (0..11)
+        .map(|i| V3d::new(3.0 * i as f32, i as f32, 4.0))
+        .collect();
+    let mut out = vec![V3d::ZERO; 11];
+    morph_vertices(&s, &e, 0.5, &mut out).unwrap();
+    for (i, o) in out.iter().enumerate() {
+        assert_eq!(*o, V3d::new(2.0 * i as f32, 0.0, 3.0), "vertex {i}");
+    }
+    let mut out = [V3d::ZERO; 2];
+    let (s, e) = (&s[..2], &e[..2]);
+    assert!(morph_vertices(s, &e[..1], 0.5, &mut out).is_err());
+    assert!(morph_vertices(s, e, 0.5, &mut out[..1]).is_err());
     let mut g = synthetic(2);
     g.morph_targets[1].vertices.push(V3d::ONE);
     let ip = Interpolator {
@@ -1040,4 +1055,26 @@ fn atomic_chunk_and_double_attach() {
     let mut w2 = Writer::new();
     atomic().write(&e, &mut w2).unwrap();
     assert_eq!(w1.into_bytes(), w2.into_bytes());
+}
+
+proptest::proptest! {
+    /// R-MO-10: for any length (blocks of four and the remainder) and any t, every output
+    /// float is exactly `s + (e − s)·t` computed one float at a time.
+    #[test]
+    fn morph_vertices_matches_the_scalar_rule(
+        data in proptest::collection::vec(
+            (-1e4f32..1e4, -1e4f32..1e4, -1e4f32..1e4, -1e4f32..1e4, -1e4f32..1e4, -1e4f32..1e4),
+            0..40,
+        ),
+        t in -2.0f32..3.0,
+    ) {
+        let s: Vec<V3d> = data.iter().map(|d| V3d::new(d.0, d.1, d.2)).collect();
+        let e: Vec<V3d> = data.iter().map(|d| V3d::new(d.3, d.4, d.5)).collect();
+        let mut out = vec![V3d::ZERO; s.len()];
+        morph_vertices(&s, &e, t, &mut out).unwrap();
+        for ((o, a), b) in out.iter().zip(&s).zip(&e) {
+            let f = |x: f32, y: f32| x + (y - x) * t;
+            proptest::prop_assert_eq!(o.to_array(), [f(a.x, b.x), f(a.y, b.y), f(a.z, b.z)]);
+        }
+    }
 }

@@ -2,6 +2,7 @@
 //! pipeline instances from the atomic's `RpInterpolator` — `v = S + (E − S)·f` for positions
 //! and normals alike (normals not renormalised), `f = value / scale` not clamped.
 
+use glam::Vec4;
 use rw_core::atomic::Interpolator;
 use rw_core::error::{Error, Result};
 use rw_core::geometry::Geometry;
@@ -20,11 +21,39 @@ pub fn morph_vertices(start: &[V3d], end: &[V3d], t: f32, out: &mut [V3d]) -> Re
             out.len()
         )));
     }
-    // Plain loop over equal-length slices: the bounds checks vanish and it vectorises.
-    for ((o, s), e) in out.iter_mut().zip(start).zip(end) {
+    // The lerp is the same for every float, so four vectors (twelve floats) are three
+    // 4-lane vectors whatever their x/y/z order: contiguous loads and stores, no shuffles.
+    let tv = Vec4::splat(t);
+    let mut o4 = out.chunks_exact_mut(4);
+    let mut s4 = start.chunks_exact(4);
+    let mut e4 = end.chunks_exact(4);
+    for ((o, s), e) in o4.by_ref().zip(s4.by_ref()).zip(e4.by_ref()) {
+        let (s, e) = (lanes(s), lanes(e));
+        let r = [
+            s[0] + (e[0] - s[0]) * tv,
+            s[1] + (e[1] - s[1]) * tv,
+            s[2] + (e[2] - s[2]) * tv,
+        ];
+        o[0] = V3d::new(r[0].x, r[0].y, r[0].z);
+        o[1] = V3d::new(r[0].w, r[1].x, r[1].y);
+        o[2] = V3d::new(r[1].z, r[1].w, r[2].x);
+        o[3] = V3d::new(r[2].y, r[2].z, r[2].w);
+    }
+    let rest = o4.into_remainder().iter_mut();
+    for ((o, s), e) in rest.zip(s4.remainder()).zip(e4.remainder()) {
         *o = *s + (*e - *s) * t;
     }
     Ok(())
+}
+
+/// Four vectors as three 4-lane vectors of their twelve floats in memory order.
+#[inline(always)]
+fn lanes(v: &[V3d]) -> [Vec4; 3] {
+    [
+        Vec4::new(v[0].x, v[0].y, v[0].z, v[1].x),
+        Vec4::new(v[1].y, v[1].z, v[2].x, v[2].y),
+        Vec4::new(v[2].z, v[3].x, v[3].y, v[3].z),
+    ]
 }
 
 /// The shape of a morphing atomic: its vertex positions and normals (empty when either
