@@ -11,6 +11,7 @@ mod check;
 mod convert;
 mod export;
 mod info;
+mod morph;
 mod pose;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
@@ -65,6 +66,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Play a clump's morph interpolators (RpMorph) for a time from the start: per atomic
+    /// the current interpolator, its targets, value and scale, and the morphed bounding
+    /// sphere.
+    Morph {
+        /// The clump (`.dff`).
+        clump: PathBuf,
+        /// The time in seconds (≥ 0) played from interpolator 0.
+        #[arg(long, allow_negative_numbers = true)]
+        time: f32,
+        /// Give geometries of several morph targets and no interpolators the morph
+        /// example's (0→1→0→2→0→3→0, durations i/2 and (i+1)/2 s).
+        #[arg(long)]
+        example_interpolators: bool,
+        /// Print JSON: {"time","atomics":[{"atomic","interpolator","start","end","value",
+        /// "scale","fraction","bounding_sphere":{"center","radius"},…}]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -90,6 +109,12 @@ fn main() -> ExitCode {
             time,
             json,
         } => pose::run(&clump, &anim, time, json),
+        Command::Morph {
+            clump,
+            time,
+            example_interpolators,
+            json,
+        } => morph::run(&clump, time, example_interpolators, json),
         Command::Convert {
             input,
             output,

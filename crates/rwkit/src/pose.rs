@@ -135,7 +135,7 @@ pub fn matrix16(m: &RwMatrix) -> [f32; 16] {
 }
 
 /// An f32 as the shortest decimal that reads back as the same f32.
-fn number(x: f32) -> Value {
+pub(crate) fn number(x: f32) -> Value {
     x.to_string()
         .parse::<f64>()
         .ok()
@@ -160,7 +160,7 @@ pub fn to_json(p: &Pose) -> Value {
 }
 
 /// Writes `text` to standard output; a closed pipe (`rwkit pose … | head`) is not an error.
-fn emit(text: &str) -> Result<(), String> {
+pub(crate) fn emit(text: &str) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),

@@ -1,0 +1,186 @@
+//! `rwkit morph CLUMP.dff --time T [--json]`: plays every atomic's morph interpolators
+//! (RpMorph) from the start for `T` seconds (`RpMorphAtomicAddTime` with the default
+//! callback) and prints, per atomic, the current interpolator, its targets, value and scale,
+//! and the morphed bounding sphere (`RpAtomicGetBoundingSphere`).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use rw_anim::morph;
+use rw_core::clump::Clump;
+use rw_core::geometry::Geometry;
+use rw_core::types::Sphere;
+use rw_core::{Engine, Object, RwFile};
+use serde_json::{json, Value};
+
+use crate::pose::{emit, number};
+
+/// The morph state of one atomic after playing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtomicMorph {
+    /// Index of the atomic in the clump.
+    pub atomic: usize,
+    /// Its geometry's morph target count.
+    pub morph_targets: usize,
+    /// Its geometry's interpolator count (0: the atomic does not morph).
+    pub interpolators: usize,
+    /// `RpMorphAtomicGetCurrentInterpolator` (`None` without interpolators).
+    pub current: Option<usize>,
+    /// The `RpInterpolator`'s start and end morph targets.
+    pub start: u16,
+    /// End morph target.
+    pub end: u16,
+    /// `RpInterpolatorGetValue`: the time inside the current interpolator.
+    pub value: f32,
+    /// `RpInterpolatorGetScale`: the current interpolator's duration.
+    pub scale: f32,
+    /// `value / scale`.
+    pub fraction: f32,
+    /// The morphed bounding sphere (object space).
+    pub sphere: Sphere,
+}
+
+fn engine() -> Result<Engine, String> {
+    let mut e = Engine::init();
+    morph::attach(&mut e).map_err(|e| e.to_string())?;
+    e.open().map_err(|e| e.to_string())?;
+    e.start().map_err(|e| e.to_string())?;
+    Ok(e)
+}
+
+fn read_clump(path: &Path) -> Result<Clump, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let read = RwFile::read(&bytes, &engine()?).map_err(|e| format!("{}: {e}", path.display()))?;
+    read.file
+        .objects
+        .into_iter()
+        .find_map(|o| match o {
+            Object::Clump(c) => Some(*c),
+            _ => None,
+        })
+        .ok_or_else(|| format!("{}: no clump in the file", path.display()))
+}
+
+/// The morph example's interpolators (`examples/morph`, spec §5.2) on a geometry of `n ≥ 2`
+/// targets that has none: for i = 1..n−1, `2(i−1)`: 0 → i over i/2 s and `2(i−1)+1`: i → 0
+/// over (i+1)/2 s, so the globe goes 0→1→0→2→0→3→0.
+pub fn example_interpolators(g: &mut Geometry) -> Result<(), String> {
+    let n = g.morph_targets.len();
+    if n < 2 || morph::geometry_get_num_interpolators(g) > 0 {
+        return Ok(());
+    }
+    let err = |e: rw_core::error::Error| e.to_string();
+    morph::geometry_create_interpolators(g, (n - 1) * 2).map_err(err)?;
+    for i in 1..n {
+        let t = u16::try_from(i).map_err(|_| format!("{n} morph targets"))?;
+        let k = 2 * (i - 1);
+        morph::geometry_set_interpolator(g, k, 0, t, i as f32 / 2.0).map_err(err)?;
+        morph::geometry_set_interpolator(g, k + 1, t, 0, (i + 1) as f32 / 2.0).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Plays the morph of every atomic of the clump in `path` for `time` seconds from the start
+/// (interpolator 0, position 0). With `example`, geometries of several targets and no
+/// interpolators get the morph example's ([`example_interpolators`]).
+pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, String> {
+    if !(time.is_finite() && time >= 0.0) {
+        return Err(format!("--time {time}: not a finite number of seconds ≥ 0"));
+    }
+    let mut clump = read_clump(path)?;
+    if example {
+        for g in clump.geometries_mut() {
+            example_interpolators(g)?;
+        }
+    }
+    let at = |e: rw_core::error::Error| format!("{}: {e}", path.display());
+    morph::clump_add_time(&mut clump, time).map_err(at)?;
+    let mut out = Vec::with_capacity(clump.atomics.len());
+    for i in 0..clump.atomics.len() {
+        let Some(g) = clump.atomic_geometry(i) else {
+            continue;
+        };
+        let ip = clump.atomics[i].interpolator;
+        let sphere = clump
+            .atomic_bounding_sphere(i)
+            .ok_or_else(|| format!("{}: atomic {i} has no morph target", path.display()))?;
+        out.push(AtomicMorph {
+            atomic: i,
+            morph_targets: g.morph_targets.len(),
+            interpolators: morph::geometry_get_num_interpolators(g),
+            current: morph::clump_atomic_get_current_interpolator(&clump, i),
+            start: ip.start_morph_target,
+            end: ip.end_morph_target,
+            value: ip.time,
+            scale: ip.scale,
+            fraction: ip.position,
+            sphere,
+        });
+    }
+    Ok(out)
+}
+
+/// The JSON form: `{"time":T,"atomics":[{"atomic","morph_targets","interpolators",
+/// "interpolator" (null when none),"start","end","value","scale","fraction",
+/// "bounding_sphere":{"center":[x,y,z],"radius"}}]}`.
+pub fn to_json(time: f32, atomics: &[AtomicMorph]) -> Value {
+    let list: Vec<Value> = atomics
+        .iter()
+        .map(|a| {
+            let c = a.sphere.center;
+            json!({
+                "atomic": a.atomic,
+                "morph_targets": a.morph_targets,
+                "interpolators": a.interpolators,
+                "interpolator": a.current,
+                "start": a.start,
+                "end": a.end,
+                "value": number(a.value),
+                "scale": number(a.scale),
+                "fraction": number(a.fraction),
+                "bounding_sphere": {
+                    "center": [number(c.x), number(c.y), number(c.z)],
+                    "radius": number(a.sphere.radius),
+                },
+            })
+        })
+        .collect();
+    json!({ "time": number(time), "atomics": list })
+}
+
+pub fn run(path: &Path, time: f32, example: bool, as_json: bool) -> Result<(), String> {
+    let atomics = play(path, time, example)?;
+    if as_json {
+        let text = serde_json::to_string(&to_json(time, &atomics)).map_err(|e| e.to_string())?;
+        return emit(&(text + "\n"));
+    }
+    let mut text = format!(
+        "{} morphed for {time} s: {} atomics\n",
+        path.display(),
+        atomics.len()
+    );
+    for a in &atomics {
+        let c = a.sphere.center;
+        let cur = a
+            .current
+            .map_or_else(|| "none".to_string(), |i| i.to_string());
+        let _ = writeln!(
+            text,
+            "atomic {}  {} targets, {} interpolators  interpolator {cur}  targets {} -> {}  \
+             value {} / scale {} (fraction {})  sphere ({}, {}, {}) r {}",
+            a.atomic,
+            a.morph_targets,
+            a.interpolators,
+            a.start,
+            a.end,
+            a.value,
+            a.scale,
+            a.fraction,
+            c.x,
+            c.y,
+            c.z,
+            a.sphere.radius
+        );
+    }
+    emit(&text)
+}
