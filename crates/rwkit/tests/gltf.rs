@@ -932,3 +932,206 @@ fn damaged_input_exits_0_or_1_and_exports_stay_valid() {
         assert_no_errors(&report);
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// RpMorph: morph targets and the weights animation
+
+fn morph_engine() -> Engine {
+    let mut e = Engine::init();
+    rw_anim::morph::attach(&mut e).unwrap();
+    e.open().unwrap();
+    e.start().unwrap();
+    e
+}
+
+/// The weights of a glTF LINEAR `weights` sampler at `time` (clamped to the keys).
+fn sample_weights(times: &[f32], values: &[f32], targets: usize, time: f32) -> Vec<f32> {
+    let key = |i: usize| values[i * targets..(i + 1) * targets].to_vec();
+    if time <= times[0] {
+        return key(0);
+    }
+    for i in 1..times.len() {
+        if time <= times[i] {
+            let f = (time - times[i - 1]) / (times[i] - times[i - 1]);
+            let (a, b) = (key(i - 1), key(i));
+            return a.iter().zip(&b).map(|(x, y)| x + (y - x) * f).collect();
+        }
+    }
+    key(times.len() - 1)
+}
+
+/// The positions a glTF viewer shows for the first primitive of mesh 0 with its animation
+/// 0 at `time`: base + Σ weight·delta.
+fn morphed_positions(doc: &Doc, time: f32) -> Vec<Vec3> {
+    let prim = &doc.json["meshes"][0]["primitives"][0];
+    let base = doc.attribute(prim, "POSITION").unwrap();
+    let targets = prim["targets"].as_array().unwrap();
+    let anim = &doc.json["animations"][0];
+    let sampler = &anim["samplers"][0];
+    let times: Vec<f32> = doc
+        .accessor(sampler["input"].as_u64().unwrap())
+        .iter()
+        .map(|r| r[0])
+        .collect();
+    let values: Vec<f32> = doc
+        .accessor(sampler["output"].as_u64().unwrap())
+        .iter()
+        .map(|r| r[0])
+        .collect();
+    let w = sample_weights(&times, &values, targets.len(), time);
+    let deltas: Vec<Vec<Vec<f32>>> = targets
+        .iter()
+        .map(|t| doc.accessor(t["POSITION"].as_u64().unwrap()))
+        .collect();
+    (0..base.len())
+        .map(|v| {
+            let mut p = Vec3::new(base[v][0], base[v][1], base[v][2]);
+            for (k, d) in deltas.iter().enumerate() {
+                p += Vec3::new(d[v][0], d[v][1], d[v][2]) * w[k];
+            }
+            p
+        })
+        .collect()
+}
+
+/// RenderWare's shape of atomic 0 after playing `time` seconds from the start.
+fn rw_morphed_positions(clump: &Clump, time: f32) -> Vec<Vec3> {
+    let mut c = clump.clone();
+    rw_anim::morph::clump_atomic_add_time(&mut c, 0, time).unwrap();
+    let ip = c.atomics[0].interpolator;
+    rw_anim::morph::interpolated_vertices(c.atomic_geometry(0).unwrap(), &ip)
+        .unwrap()
+        .positions
+}
+
+/// hand.dff exports with its 13 RpMorph targets as 12 glTF targets (deltas to target 0,
+/// NORMAL deltas too) and an animation "morph" of one `weights` channel on the mesh's
+/// node with a key at each of the 12 interpolators' ends (0, 1/6 … 2 s); the validator finds
+/// no errors; and at any time the viewer's shape (base + Σ weight·delta) is RenderWare's
+/// (RpMorphAtomicAddTime + the R-MO-10 lerp).
+#[test]
+fn morph_clump_exports_targets_and_weights() {
+    let Some(root) = corpus() else { return };
+    let dff = root.join("rwsdk37/examples/morph/models/hand.dff");
+    let glb = out_dir().join("hand-morph.glb");
+    export(&dff, &[], &[], &glb);
+    let doc = parse_glb(&std::fs::read(&glb).unwrap());
+    let clump = RwFile::read(&std::fs::read(&dff).unwrap(), &morph_engine())
+        .unwrap()
+        .file
+        .clump()
+        .unwrap()
+        .clone();
+    let g = clump.atomic_geometry(0).unwrap();
+    let mesh = &doc.json["meshes"][0];
+    assert_eq!(mesh["weights"].as_array().unwrap().len(), 12);
+    for prim in mesh["primitives"].as_array().unwrap() {
+        let targets = prim["targets"].as_array().unwrap();
+        assert_eq!(targets.len(), 12);
+        for (k, t) in targets.iter().enumerate() {
+            let a = &doc.json["accessors"][t["POSITION"].as_u64().unwrap() as usize];
+            assert!(a["min"].is_array() && a["max"].is_array());
+            let d = doc.accessor(t["POSITION"].as_u64().unwrap());
+            let n = doc.accessor(t["NORMAL"].as_u64().unwrap());
+            let (t0, tk) = (&g.morph_targets[0], &g.morph_targets[k + 1]);
+            for v in [0, 1, 900, 1784] {
+                let want = tk.vertices[v] - t0.vertices[v];
+                assert_eq!(d[v], want.to_array().to_vec(), "target {k} vertex {v}");
+                let want = tk.normals[v] - t0.normals[v];
+                assert_eq!(n[v], want.to_array().to_vec());
+            }
+        }
+    }
+    let anims = doc.json["animations"].as_array().unwrap();
+    assert_eq!(anims.len(), 1);
+    assert_eq!(anims[0]["name"], "morph");
+    let ch = &anims[0]["channels"].as_array().unwrap();
+    assert_eq!(ch.len(), 1);
+    assert_eq!(ch[0]["target"]["path"], "weights");
+    let node = &doc.json["nodes"][ch[0]["target"]["node"].as_u64().unwrap() as usize];
+    assert_eq!(node["mesh"], 0);
+    let times = doc.accessor(anims[0]["samplers"][0]["input"].as_u64().unwrap());
+    assert_eq!(times.len(), 13);
+    for (i, t) in times.iter().enumerate() {
+        assert!((t[0] - i as f32 / 6.0).abs() < 1e-5, "key {i} at {}", t[0]);
+    }
+    let values = doc.accessor(anims[0]["samplers"][0]["output"].as_u64().unwrap());
+    assert_eq!(values.len(), 13 * 12);
+    // Key i > 0 is the end of interpolator i−1: all weight on target i (glTF target i−1).
+    for i in 1..13 {
+        for k in 0..12 {
+            let want = if k + 1 == i { 1.0 } else { 0.0 };
+            assert_eq!(values[i * 12 + k][0], want, "key {i} target {k}");
+        }
+    }
+    let extent = extent(&g.morph_targets[0].vertices);
+    for time in [0.0, 0.05, 0.25, 0.9, 1.5, 1.99] {
+        let got = morphed_positions(&doc, time);
+        let want = rw_morphed_positions(&clump, time);
+        let err = relative_error(&got, &want, extent);
+        assert!(err < 1e-4, "t = {time}: relative error {err}");
+    }
+    if let Some(report) = validate(&[glb]) {
+        assert_no_errors(&report);
+    }
+}
+
+/// A chain with jumps (world.dff with interpolators 0: 0→1 over 1 s, 1: 2→3 over 0.5 s,
+/// 2: 3→0 over 0.5 s, written to a file by the library): the jump from target 1 to target 2
+/// becomes two keys a representable step apart, times stay strictly increasing, the
+/// viewer's shape matches RenderWare's inside each interpolator, and the validator finds no
+/// errors.
+#[test]
+fn morph_chain_with_jumps_exports_valid_weights() {
+    let Some(root) = corpus() else { return };
+    let e = morph_engine();
+    let src = root.join("rwsdk37/examples/morph/models/world.dff");
+    let mut file = RwFile::read(&std::fs::read(&src).unwrap(), &e)
+        .unwrap()
+        .file;
+    {
+        let g = &mut file.clump_mut().unwrap().geometries_mut()[0];
+        rw_anim::morph::geometry_create_interpolators(g, 3).unwrap();
+        rw_anim::morph::geometry_set_interpolator(g, 0, 0, 1, 1.0).unwrap();
+        rw_anim::morph::geometry_set_interpolator(g, 1, 2, 3, 0.5).unwrap();
+        rw_anim::morph::geometry_set_interpolator(g, 2, 3, 0, 0.5).unwrap();
+    }
+    let dir = out_dir();
+    let dff = dir.join("world-jumps.dff");
+    std::fs::write(&dff, file.to_bytes(&e).unwrap()).unwrap();
+    let glb = dir.join("world-jumps.glb");
+    export(&dff, &[], &[], &glb);
+    let doc = parse_glb(&std::fs::read(&glb).unwrap());
+    let sampler = &doc.json["animations"][0]["samplers"][0];
+    let times: Vec<f32> = doc
+        .accessor(sampler["input"].as_u64().unwrap())
+        .iter()
+        .map(|r| r[0])
+        .collect();
+    // 0, 1 (end of 0: target 1), 1⁺ (start of 1: target 2), 1.5, 2.
+    assert_eq!(times.len(), 5);
+    assert!(times.windows(2).all(|w| w[0] < w[1]));
+    assert_eq!(times[1], 1.0);
+    assert_eq!(times[2], f32::from_bits(1.0f32.to_bits() + 1));
+    assert_eq!(times[4], 2.0);
+    let values: Vec<f32> = doc
+        .accessor(sampler["output"].as_u64().unwrap())
+        .iter()
+        .map(|r| r[0])
+        .collect();
+    assert_eq!(&values[3..6], &[1.0, 0.0, 0.0], "end of 0: target 1");
+    assert_eq!(&values[6..9], &[0.0, 1.0, 0.0], "start of 1: target 2");
+    let clump = file.clump().unwrap();
+    let extent = extent(&clump.atomic_geometry(0).unwrap().morph_targets[0].vertices);
+    for time in [0.5, 1.25, 1.75] {
+        let err = relative_error(
+            &morphed_positions(&doc, time),
+            &rw_morphed_positions(clump, time),
+            extent,
+        );
+        assert!(err < 1e-4, "t = {time}: relative error {err}");
+    }
+    if let Some(report) = validate(&[glb]) {
+        assert_no_errors(&report);
+    }
+}

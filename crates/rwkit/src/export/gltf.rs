@@ -23,7 +23,10 @@
 //! * the hierarchy's nodes are the skin's joints, in node (= bone) order, with the skin's
 //!   inverse bone matrices as inverse bind matrices (the same matrices transposed:
 //!   RenderWare skins `v·IBM·M_bone`, glTF `M_bone·IBM·v`);
-//! * each animation becomes a glTF animation of rotation and translation channels.
+//! * each animation becomes a glTF animation of rotation and translation channels;
+//! * a geometry's RpMorph targets become glTF morph targets (deltas to target 0, the base
+//!   mesh) and its interpolators an animation "morph" of `weights` channels on the nodes
+//!   of its atomics ([`super::gltf_morph`]).
 //!
 //! Coordinates are kept as they are (RenderWare and glTF are both right-handed); with
 //! [`UpAxis::Z`] a root node turns a Z-up clump into glTF's Y-up.
@@ -55,6 +58,7 @@ use rw_core::{Engine, RwFile};
 
 use super::glb::{self, AccessorSpec, BinBuffer};
 use super::gltf_anim;
+use super::gltf_morph::{self, MeshMorph, WeightsAnimation};
 
 /// The plugin ID of the Rockstar frame-name chunk (a frame extension holding the frame's
 /// name as plain bytes).
@@ -141,11 +145,12 @@ pub fn export(opts: &Options) -> Result<Exported, String> {
     b.finish()
 }
 
-/// An engine with the plugins whose data the export reads (RpHAnim, RpSkin).
+/// An engine with the plugins whose data the export reads (RpHAnim, RpSkin, RpMorph).
 fn engine() -> Result<Engine, String> {
     let mut e = Engine::init();
     hanim::attach(&mut e).map_err(|e| e.to_string())?;
     skin::attach(&mut e).map_err(|e| e.to_string())?;
+    rw_anim::morph::attach(&mut e).map_err(|e| e.to_string())?;
     e.open().map_err(|e| e.to_string())?;
     e.start().map_err(|e| e.to_string())?;
     Ok(e)
@@ -227,6 +232,10 @@ struct Builder {
     skins: Vec<(Vec<u32>, u32)>,
     /// glTF node of each hierarchy node (the joints).
     joints: Vec<u32>,
+    /// The morph weights animation of each mesh key (geometries with morph animation).
+    mesh_weights: HashMap<usize, WeightsAnimation>,
+    /// `(node, mesh key)` of every node showing a mesh with a weights animation.
+    weight_nodes: Vec<(u32, usize)>,
     summary: Summary,
 }
 
@@ -253,6 +262,8 @@ impl Builder {
             meshes: HashMap::new(),
             skins: Vec::new(),
             joints: Vec::new(),
+            mesh_weights: HashMap::new(),
+            weight_nodes: Vec::new(),
             summary: Summary::default(),
         }
     }
@@ -285,6 +296,7 @@ impl Builder {
         for i in 0..clump.atomics.len() {
             self.add_atomic(clump, i, hierarchy.is_some());
         }
+        self.add_morph_animation();
         for path in &opts.anims {
             let h = hierarchy.as_ref().ok_or_else(|| {
                 format!(
@@ -480,8 +492,12 @@ impl Builder {
         let mesh = match self.meshes.get(&key) {
             Some(m) => *m,
             None => {
-                let m = self.add_mesh(geometry, skin, &format!("atomic {i}"));
+                let morph = gltf_morph::rpmorph(geometry);
+                let m = self.add_mesh(geometry, skin, morph.as_ref(), &format!("atomic {i}"));
                 self.meshes.insert(key, m);
+                if let Some(a) = morph.and_then(|m| m.animation).filter(|_| m.is_some()) {
+                    self.mesh_weights.insert(key, a);
+                }
                 m
             }
         };
@@ -493,18 +509,16 @@ impl Builder {
             |f| format!("{} atomic {i}", frame_name(&clump.frames, f)),
         );
         let skin_index = skin.and_then(|s| self.skin_for(s, &format!("atomic {i}")));
-        match skin_index {
-            Some(s) => {
-                self.push_node(
-                    json::Node {
-                        name: Some(name),
-                        mesh: Some(Index::new(mesh)),
-                        skin: Some(Index::new(s)),
-                        ..Default::default()
-                    },
-                    None,
-                );
-            }
+        let node = match skin_index {
+            Some(s) => self.push_node(
+                json::Node {
+                    name: Some(name),
+                    mesh: Some(Index::new(mesh)),
+                    skin: Some(Index::new(s)),
+                    ..Default::default()
+                },
+                None,
+            ),
             None => {
                 if frame_node.is_none() {
                     self.warn(format!(
@@ -523,19 +537,37 @@ impl Builder {
                         if let Some(node) = self.root.nodes.get_mut(n as usize) {
                             node.mesh = Some(Index::new(mesh));
                         }
+                        n
                     }
-                    None => {
-                        self.push_node(
-                            json::Node {
-                                name: Some(name),
-                                mesh: Some(Index::new(mesh)),
-                                ..Default::default()
-                            },
-                            frame_node,
-                        );
-                    }
+                    None => self.push_node(
+                        json::Node {
+                            name: Some(name),
+                            mesh: Some(Index::new(mesh)),
+                            ..Default::default()
+                        },
+                        frame_node,
+                    ),
                 }
             }
+        };
+        if self.mesh_weights.contains_key(&key) {
+            self.weight_nodes.push((node, key));
+        }
+    }
+
+    /// The animation "morph": a `weights` channel on every node showing a mesh whose morph
+    /// targets are animated.
+    fn add_morph_animation(&mut self) {
+        let channels: Vec<(u32, &WeightsAnimation)> = self
+            .weight_nodes
+            .iter()
+            .filter_map(|(node, key)| Some((*node, self.mesh_weights.get(key)?)))
+            .collect();
+        let n =
+            gltf_morph::add_weights_animation(&mut self.root, &mut self.bin, "morph", &channels);
+        self.summary.channels += n;
+        if n > 0 {
+            self.summary.animations += 1;
         }
     }
 
@@ -597,9 +629,15 @@ impl Builder {
         Some(i)
     }
 
-    /// The mesh of a geometry (first morph target), `None` (with a warning) when it has no
-    /// vertices or no triangles.
-    fn add_mesh(&mut self, g: &Geometry, skin: Option<&Skin>, what: &str) -> Option<u32> {
+    /// The mesh of a geometry (first morph target, with `morph`'s targets as glTF morph
+    /// targets), `None` (with a warning) when it has no vertices or no triangles.
+    fn add_mesh(
+        &mut self,
+        g: &Geometry,
+        skin: Option<&Skin>,
+        morph: Option<&MeshMorph>,
+        what: &str,
+    ) -> Option<u32> {
         let Some(target) = g.morph_targets.first() else {
             self.warn(format!("{what}: geometry without vertices, skipped"));
             return None;
@@ -610,7 +648,7 @@ impl Builder {
             self.warn(format!("{what}: geometry without vertices, skipped"));
             return None;
         }
-        if g.morph_targets.len() > 1 {
+        if g.morph_targets.len() > 1 && morph.is_none() {
             self.warn(format!(
                 "{what}: {} morph targets; only the first is exported",
                 g.morph_targets.len()
@@ -730,6 +768,8 @@ impl Builder {
         if bad_values {
             self.warn(format!("{what}: non-finite vertex values replaced by 0"));
         }
+        let has_normals = attributes.contains_key(&Valid(Semantic::Normals));
+        let targets = morph.map(|m| self.add_morph_targets(m, n, has_normals, what));
 
         let modulate = g.format & gflags::MODULATE_MATERIAL_COLOR != 0;
         let mut material_cache: HashMap<usize, Option<u32>> = HashMap::new();
@@ -758,7 +798,7 @@ impl Builder {
                 indices: Some(indices),
                 material: material.map(Index::new),
                 mode: Valid(Mode::Triangles),
-                targets: None,
+                targets: targets.clone(),
             });
         }
         let mesh = self
@@ -768,11 +808,54 @@ impl Builder {
                 extras: Default::default(),
                 name: Some(what.to_string()),
                 primitives,
-                weights: None,
+                weights: targets.as_ref().map(|t| vec![0.0; t.len()]),
             })
             .value() as u32;
         self.summary.meshes += 1;
         Some(mesh)
+    }
+
+    /// The glTF morph targets of a mesh of `n` vertices: a POSITION accessor (with bounds)
+    /// per target and, when the base has normals, a NORMAL one (zero deltas for a target
+    /// without normals). Targets of the wrong length get zero deltas (with a warning).
+    fn add_morph_targets(
+        &mut self,
+        m: &MeshMorph,
+        n: usize,
+        has_normals: bool,
+        what: &str,
+    ) -> Vec<json::mesh::MorphTarget> {
+        let mut out = Vec::with_capacity(m.targets.len());
+        for t in &m.targets {
+            let fit = |d: Option<&Vec<[f32; 3]>>| match d {
+                Some(d) if d.len() == n => (d.clone(), true),
+                Some(_) => (vec![[0.0; 3]; n], false),
+                None => (vec![[0.0; 3]; n], true),
+            };
+            let (positions, ok_p) = fit(Some(&t.positions));
+            let (normals, ok_n) = fit(t.normals.as_ref());
+            if !ok_p || !ok_n {
+                self.warn(format!(
+                    "{what}: {} does not have the base's {n} vertices; exported as zero deltas",
+                    t.name
+                ));
+            }
+            let positions =
+                Some(
+                    self.bin
+                        .floats(&mut self.root, &positions, true, Some(Target::ArrayBuffer)),
+                );
+            let normals = has_normals.then(|| {
+                self.bin
+                    .floats(&mut self.root, &normals, false, Some(Target::ArrayBuffer))
+            });
+            out.push(json::mesh::MorphTarget {
+                positions,
+                normals,
+                tangents: None,
+            });
+        }
+        out
     }
 
     /// An index accessor (`UNSIGNED_SHORT` when every index fits below the restart value).

@@ -145,7 +145,7 @@ pub fn sanitize(track: &[TrackKey]) -> Vec<TrackKey> {
 }
 
 /// The smallest `f32` greater than `t` (for finite `t ≥ 0`).
-fn next_up(t: f32) -> f32 {
+pub(crate) fn next_up(t: f32) -> f32 {
     if t.is_finite() && t >= 0.0 {
         f32::from_bits(t.to_bits() + 1)
     } else {

@@ -3,6 +3,7 @@
 mod glb;
 pub mod gltf;
 mod gltf_anim;
+mod gltf_morph;
 
 use std::path::PathBuf;
 
