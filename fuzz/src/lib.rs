@@ -78,11 +78,21 @@ pub enum Outcome {
     Rejected,
 }
 
+/// The engine the targets read with: the core plus the plugins whose stream codecs should be
+/// fuzzed through `RwFile::read` (RpMorph's geometry chunk 0x105).
+pub fn engine() -> Engine {
+    let mut e = Engine::init();
+    rw_anim::morph::attach(&mut e).expect("RpMorphPluginAttach on a fresh engine");
+    e.open().expect("RwEngineOpen");
+    e.start().expect("RwEngineStart");
+    e
+}
+
 /// Runs one fuzz input through `target`'s reader: read; on success write, re-read and write
 /// again. Panics (the fuzzer's signal) when the written output does not read back or a second
 /// write differs from the first.
 pub fn run(target: Target, data: &[u8]) -> Outcome {
-    let engine = Engine::default();
+    let engine = engine();
     let input = as_target_input(target, data);
     let Ok(read) = RwFile::read(&input, &engine) else {
         return Outcome::Rejected;

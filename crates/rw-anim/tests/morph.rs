@@ -1078,3 +1078,50 @@ proptest::proptest! {
         }
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Random bytes into the 0x105 codec: an error or a checked model, never a panic; a
+    /// decoded model's `next` indices and durations are valid and it re-encodes to the
+    /// bytes it came from.
+    #[test]
+    fn random_morph_payloads_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..120)) {
+        let g = synthetic(3);
+        let e = engine();
+        let mut ctx = ReadCtx::new(&e);
+        let mut r = Reader::new(&bytes, 0);
+        if let Ok(d) = MorphGeometryCodec.read(&mut r, &g, &mut ctx) {
+            let m = d.as_any().downcast_ref::<MorphGeometry>().unwrap();
+            let n = m.interpolators().len();
+            for ip in m.interpolators() {
+                proptest::prop_assert!(ip.next < n && ip.time > 0.0 && ip.time.is_finite());
+            }
+            let consumed = bytes.len() - r.remaining();
+            proptest::prop_assert_eq!(stream(m), bytes[..consumed].to_vec());
+        }
+    }
+
+    /// hand.dff with random bytes of its 0x105 payload overwritten: the file reads, writes
+    /// back byte-identical (typed or kept raw), and a second of playback never panics or
+    /// hangs.
+    #[test]
+    fn damaged_hand_morph_chunks_round_trip(edits in proptest::collection::vec((0usize..244, proptest::prelude::any::<u8>()), 1..6)) {
+        let Some(root) = rw_corpus::root() else {
+            return Ok(());
+        };
+        let e = engine();
+        let mut bytes = rw_corpus::read(&root, HAND);
+        for (at, b) in edits {
+            bytes[0x9c4ac + 12 + at] = b;
+        }
+        let read = RwFile::read(&bytes, &e).unwrap();
+        proptest::prop_assert_eq!(read.file.to_bytes(&e).unwrap(), bytes.clone());
+        let mut f = read.file;
+        let c = f.clump_mut().unwrap();
+        let _ = clump_add_time(c, 1.0);
+        let ip = c.atomics[0].interpolator;
+        let _ = interpolated_vertices(&c.geometries()[0], &ip);
+        let _ = c.atomic_bounding_sphere(0);
+    }
+}
