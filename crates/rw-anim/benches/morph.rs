@@ -5,7 +5,8 @@
 //! least a pass that produces the shape can do) and `memcpy` of all the input bytes (both
 //! targets, the bytes the morph reads). The summary line prints vertices/s and the ratios.
 //!
-//! `CARGO_TARGET_DIR=/work/target-morph cargo bench -p rw-anim --bench morph`
+//! `CARGO_TARGET_DIR=/work/target-morph cargo bench -p rw-anim --bench morph`; with
+//! `MORPH_BENCH_ONCE=1` the binary makes one pass of each and exits (for callgrind).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -80,6 +81,14 @@ fn main() {
         normals: vec![Vec3::ZERO; VERTICES],
     };
     let (mut out, mut scratch) = (blank(), blank());
+    if std::env::var_os("MORPH_BENCH_ONCE").is_some() {
+        // One pass of each, for instruction counts under callgrind
+        // (`--toggle-collect='*morph_vertices*'`).
+        morph(&s, &e, black_box(0.37), &mut out);
+        copy_out(&s, &mut out);
+        black_box(&out.positions);
+        return;
+    }
 
     let mut c = Criterion::default()
         .configure_from_args()
