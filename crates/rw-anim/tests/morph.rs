@@ -10,12 +10,13 @@ use std::sync::{Arc, Mutex};
 use rw_anim::morph::{
     self, atomic_add_time, atomic_get_current_interpolator, atomic_morph,
     atomic_set_current_interpolator, atomic_set_time, clump_add_time, clump_atomic_add_time,
-    clump_atomic_get_current_interpolator, clump_atomic_set_current_interpolator,
-    clump_atomic_set_time, default_callback, geometry_create_interpolators, geometry_get_callback,
-    geometry_get_interpolator, geometry_get_num_interpolators, geometry_morph,
-    geometry_set_callback, geometry_set_interpolator, geometry_set_next_interpolator,
-    interpolated_vertices, morph_vertices, MorphCallback, MorphGeometry, MorphGeometryCodec,
-    MorphInterpolator, MAX_CALLBACKS_PER_ADD_TIME, MORPH_PLUGIN_ID,
+    clump_atomic_get_current_interpolator, clump_atomic_get_interpolator,
+    clump_atomic_set_current_interpolator, clump_atomic_set_time, default_callback,
+    geometry_create_interpolators, geometry_get_callback, geometry_get_interpolator,
+    geometry_get_num_interpolators, geometry_morph, geometry_set_callback,
+    geometry_set_interpolator, geometry_set_next_interpolator, interpolated_vertices,
+    morph_vertices, MorphCallback, MorphGeometry, MorphGeometryCodec, MorphInterpolator,
+    MAX_CALLBACKS_PER_ADD_TIME, MORPH_PLUGIN_ID,
 };
 use rw_core::atomic::{interpolator_flags, Atomic, Interpolator};
 use rw_core::clump::Clump;
@@ -1124,4 +1125,63 @@ proptest::proptest! {
         let _ = interpolated_vertices(&c.geometries()[0], &ip);
         let _ = c.atomic_bounding_sphere(0);
     }
+}
+
+/// R-MO-2: a geometry with one morph target cannot morph — an interpolator can only name
+/// target 0 (target 1 is refused), and its shape is target 0 whatever the time.
+#[test]
+fn r_mo_2_single_target_cannot_morph() {
+    let mut g = synthetic(1);
+    geometry_create_interpolators(&mut g, 1).unwrap();
+    assert!(geometry_set_interpolator(&mut g, 0, 0, 1, 1.0).is_err());
+    geometry_set_interpolator(&mut g, 0, 0, 0, 1.0).unwrap();
+    let mut a = atomic();
+    atomic_add_time(&mut a, &g, 0.7).unwrap();
+    let shape = interpolated_vertices(&g, &a.interpolator).unwrap();
+    assert_eq!(shape.positions, g.morph_targets[0].vertices);
+}
+
+/// A zero scale in the core RpInterpolator gives fraction 0 (no division by zero): the shape
+/// is the start target.
+#[test]
+fn zero_scale_gives_the_start_target() {
+    let g = synthetic(3);
+    let mut ip = Interpolator {
+        start_morph_target: 1,
+        end_morph_target: 2,
+        scale: 0.0,
+        ..Interpolator::default()
+    };
+    ip.set_value(0.5);
+    assert_eq!(ip.position, 0.0);
+    let shape = interpolated_vertices(&g, &ip).unwrap();
+    assert_eq!(shape.positions[0], V3d::new(1.0, 2.0, 3.0));
+}
+
+/// Pre-3.4 clumps carry each geometry inside its atomic: the clump functions play it there
+/// and put it back; `RpMorphAtomicGetInterpolator` goes through the atomic's geometry.
+#[test]
+fn inline_geometry_atomics_play() {
+    let mut g = synthetic(2);
+    geometry_create_interpolators(&mut g, 1).unwrap();
+    geometry_set_interpolator(&mut g, 0, 0, 1, 2.0).unwrap();
+    let mut c = Clump::new(LibraryId::DEFAULT);
+    let mut a = atomic();
+    a.inline_geometry = Some(g);
+    c.atomics.push(a);
+    clump_atomic_add_time(&mut c, 0, 0.5).unwrap();
+    assert!(c.atomics[0].inline_geometry.is_some());
+    assert!(near(c.atomics[0].interpolator.position, 0.25));
+    assert_eq!(clump_atomic_get_interpolator(&c, 0, 0).unwrap().time, 2.0);
+    assert!(clump_atomic_get_interpolator(&c, 0, 1).is_none());
+    assert!(
+        clump_atomic_add_time(&mut c, 1, 0.5).is_err(),
+        "no atomic 1"
+    );
+    c.atomics[0].inline_geometry = None;
+    c.atomics[0].geometry = 4;
+    assert!(
+        clump_atomic_add_time(&mut c, 0, 0.5).is_err(),
+        "no geometry 4"
+    );
 }

@@ -304,6 +304,16 @@ pub fn clump_atomic_get_current_interpolator(clump: &Clump, i: usize) -> Option<
     atomic_get_current_interpolator(clump.atomics.get(i)?)
 }
 
+/// `RpMorphAtomicGetInterpolator(atomic, n)` (the legacy macro): interpolator `n` of the
+/// geometry of atomic `i` of a clump.
+pub fn clump_atomic_get_interpolator(
+    clump: &Clump,
+    i: usize,
+    n: usize,
+) -> Option<&MorphInterpolator> {
+    super::geometry_get_interpolator(clump.atomic_geometry(i)?, n)
+}
+
 /// [`atomic_set_time`] for atomic `i` of a clump.
 pub fn clump_atomic_set_time(clump: &mut Clump, i: usize, time: f32) -> Result<()> {
     with_atomic(clump, i, |a, g| atomic_set_time(a, g, time))

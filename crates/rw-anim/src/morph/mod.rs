@@ -27,8 +27,9 @@ use rw_core::geometry::Geometry;
 pub use atomic::{
     atomic_add_time, atomic_get_current_interpolator, atomic_morph,
     atomic_set_current_interpolator, atomic_set_time, clump_add_time, clump_atomic_add_time,
-    clump_atomic_get_current_interpolator, clump_atomic_set_current_interpolator,
-    clump_atomic_set_time, default_callback, MAX_CALLBACKS_PER_ADD_TIME,
+    clump_atomic_get_current_interpolator, clump_atomic_get_interpolator,
+    clump_atomic_set_current_interpolator, clump_atomic_set_time, default_callback,
+    MAX_CALLBACKS_PER_ADD_TIME,
 };
 pub use geometry::{
     geometry_create_interpolators, geometry_get_callback, geometry_get_interpolator,
