@@ -7,13 +7,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use rw_anim::morph;
-use rw_core::clump::Clump;
 use rw_core::geometry::Geometry;
 use rw_core::types::Sphere;
-use rw_core::{Engine, Object, RwFile};
+use rw_core::Engine;
 use serde_json::{json, Value};
 
-use crate::pose::{emit, number};
+use crate::pose::{emit, number, read_clump_with};
 
 /// The morph state of one atomic after playing.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,19 +47,6 @@ fn engine() -> Result<Engine, String> {
     Ok(e)
 }
 
-fn read_clump(path: &Path) -> Result<Clump, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let read = RwFile::read(&bytes, &engine()?).map_err(|e| format!("{}: {e}", path.display()))?;
-    read.file
-        .objects
-        .into_iter()
-        .find_map(|o| match o {
-            Object::Clump(c) => Some(*c),
-            _ => None,
-        })
-        .ok_or_else(|| format!("{}: no clump in the file", path.display()))
-}
-
 /// The morph example's interpolators (`examples/morph`, spec §5.2) on a geometry of `n ≥ 2`
 /// targets that has none: for i = 1..n−1, `2(i−1)`: 0 → i over i/2 s and `2(i−1)+1`: i → 0
 /// over (i+1)/2 s, so the globe goes 0→1→0→2→0→3→0.
@@ -87,7 +73,7 @@ pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, S
     if !(time.is_finite() && time >= 0.0) {
         return Err(format!("--time {time}: not a finite number of seconds ≥ 0"));
     }
-    let mut clump = read_clump(path)?;
+    let mut clump = read_clump_with(path, &engine()?)?;
     if example {
         for g in clump.geometries_mut() {
             example_interpolators(g)?;

@@ -34,8 +34,13 @@ fn engine() -> Result<Engine, String> {
 }
 
 fn read_clump(path: &Path) -> Result<Clump, String> {
+    read_clump_with(path, &engine()?)
+}
+
+/// The first clump of the file at `path`, read with `engine`'s plugins.
+pub(crate) fn read_clump_with(path: &Path, engine: &Engine) -> Result<Clump, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let read = RwFile::read(&bytes, &engine()?).map_err(|e| format!("{}: {e}", path.display()))?;
+    let read = RwFile::read(&bytes, engine).map_err(|e| format!("{}: {e}", path.display()))?;
     read.file
         .objects
         .into_iter()

@@ -183,27 +183,50 @@ pub fn add_animation(
                 Property::Translation,
             ),
         ] {
-            let sampler = Index::new(samplers.len() as u32);
-            samplers.push(Sampler {
-                extensions: None,
-                extras: Default::default(),
-                input,
-                interpolation: Valid(Interpolation::Linear),
-                output,
-            });
-            channels.push(Channel {
-                sampler,
-                target: Target {
-                    extensions: None,
-                    extras: Default::default(),
-                    node: Index::new(node),
-                    path: Valid(path),
-                },
-                extensions: None,
-                extras: Default::default(),
-            });
+            push_channel(&mut samplers, &mut channels, input, output, node, path);
         }
     }
+    push_animation(root, name, channels, samplers)
+}
+
+/// Adds a LINEAR sampler from `input` (times) to `output` and a channel driving `path` of
+/// glTF node `node` with it.
+pub(crate) fn push_channel(
+    samplers: &mut Vec<Sampler>,
+    channels: &mut Vec<Channel>,
+    input: Index<json::Accessor>,
+    output: Index<json::Accessor>,
+    node: u32,
+    path: Property,
+) {
+    let sampler = Index::new(samplers.len() as u32);
+    samplers.push(Sampler {
+        extensions: None,
+        extras: Default::default(),
+        input,
+        interpolation: Valid(Interpolation::Linear),
+        output,
+    });
+    channels.push(Channel {
+        sampler,
+        target: Target {
+            extensions: None,
+            extras: Default::default(),
+            node: Index::new(node),
+            path: Valid(path),
+        },
+        extensions: None,
+        extras: Default::default(),
+    });
+}
+
+/// Adds the animation `name` of `channels` (none when empty); returns the channel count.
+pub(crate) fn push_animation(
+    root: &mut Root,
+    name: &str,
+    channels: Vec<Channel>,
+    samplers: Vec<Sampler>,
+) -> usize {
     let count = channels.len();
     if count > 0 {
         root.push(json::Animation {

@@ -13,16 +13,14 @@
 //! inside an interpolator, so keys at each interpolator's start and end reproduce the morph
 //! exactly with glTF's LINEAR interpolation.
 
-use gltf_json as json;
-use json::animation::{Channel, Interpolation, Property, Sampler, Target};
-use json::validation::Checked::Valid;
-use json::{Index, Root};
+use gltf_json::animation::Property;
+use gltf_json::Root;
 use rw_anim::morph;
 use rw_core::atomic::Interpolator;
 use rw_core::geometry::Geometry;
 
 use super::glb::BinBuffer;
-use super::gltf_anim::next_up;
+use super::gltf_anim::{next_up, push_animation, push_channel};
 
 /// One glTF morph target: deltas to add to the base mesh at weight 1.
 #[derive(Debug, Clone, PartialEq)]
@@ -183,42 +181,90 @@ pub fn add_weights_animation(
         let values: Vec<[f32; 1]> = anim.weights.iter().flatten().map(|&w| [w]).collect();
         let input = bin.floats(root, &times, true, None);
         let output = bin.floats(root, &values, false, None);
-        let sampler = Index::new(samplers.len() as u32);
-        samplers.push(Sampler {
-            extensions: None,
-            extras: Default::default(),
-            input,
-            interpolation: Valid(Interpolation::Linear),
-            output,
-        });
-        channels.push(Channel {
-            sampler,
-            target: Target {
-                extensions: None,
-                extras: Default::default(),
-                node: Index::new(node),
-                path: Valid(Property::MorphTargetWeights),
-            },
-            extensions: None,
-            extras: Default::default(),
-        });
+        let path = Property::MorphTargetWeights;
+        push_channel(&mut samplers, &mut channels, input, output, node, path);
     }
-    let count = channels.len();
-    if count > 0 {
-        root.push(json::Animation {
-            extensions: None,
-            extras: Default::default(),
-            channels,
-            name: Some(name.to_string()),
-            samplers,
-        });
-    }
-    count
+    push_animation(root, name, channels, samplers)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rw_core::geometry::{flags, MorphTarget};
+    use rw_core::types::{Sphere, V3d};
+
+    /// A one-vertex geometry of `n` targets (vertex of target k at (k, 0, 0)).
+    fn geometry(n: usize) -> Geometry {
+        let mut g = Geometry::new(1, 0, flags::POSITIONS).unwrap();
+        g.morph_targets = (0..n)
+            .map(|k| MorphTarget {
+                bounding_sphere: Sphere::default(),
+                has_vertices: 1,
+                has_normals: 0,
+                vertices: vec![V3d::new(k as f32, 0.0, 0.0)],
+                normals: Vec::new(),
+            })
+            .collect();
+        g
+    }
+
+    /// Targets 1..N as deltas to target 0; one target or none: nothing to export.
+    #[test]
+    fn rpmorph_targets_are_deltas_to_target_0() {
+        let mut g = geometry(3);
+        g.morph_targets[0].vertices[0] = V3d::new(1.0, 1.0, 1.0);
+        let m = rpmorph(&g).unwrap();
+        assert_eq!(m.targets.len(), 2);
+        assert_eq!(m.targets[0].positions, [[0.0, -1.0, -1.0]]);
+        assert_eq!(m.targets[1].positions, [[1.0, -1.0, -1.0]]);
+        assert_eq!(m.targets[0].normals, None);
+        assert_eq!(m.animation, None, "no interpolators, no animation");
+        assert!(rpmorph(&geometry(1)).is_none());
+    }
+
+    /// One pass of the `next` chain from interpolator 0, stopping at the first interpolator
+    /// played twice (0 → 1 → 2 → 1 stops before the second 1); a self-looping single
+    /// interpolator gives two keys; an index past the targets gives target 0 (no weight).
+    #[test]
+    fn rpmorph_weights_follow_the_chain_once() {
+        let mut g = geometry(4);
+        morph::geometry_create_interpolators(&mut g, 3).unwrap();
+        morph::geometry_set_interpolator(&mut g, 0, 0, 1, 1.0).unwrap();
+        morph::geometry_set_interpolator(&mut g, 1, 1, 2, 0.5).unwrap();
+        morph::geometry_set_interpolator(&mut g, 2, 2, 3, 0.25).unwrap();
+        morph::geometry_set_next_interpolator(&mut g, 2, 1).unwrap();
+        let a = rpmorph_weights(&g).unwrap();
+        assert_eq!(a.times, [0.0, 1.0, 1.5, 1.75]);
+        assert_eq!(
+            a.weights,
+            [
+                vec![0.0, 0.0, 0.0],
+                vec![1.0, 0.0, 0.0],
+                vec![0.0, 1.0, 0.0],
+                vec![0.0, 0.0, 1.0]
+            ]
+        );
+
+        let mut one = geometry(2);
+        morph::geometry_create_interpolators(&mut one, 1).unwrap();
+        morph::geometry_set_interpolator(&mut one, 0, 1, 0, 2.0).unwrap();
+        let a = rpmorph_weights(&one).unwrap();
+        assert_eq!(a.times, [0.0, 2.0]);
+        assert_eq!(a.weights, [vec![1.0], vec![0.0]]);
+
+        // A streamed target past the geometry's (kept on read) shows target 0.
+        let mut far = geometry(2);
+        let bad = morph::MorphInterpolator {
+            end_morph_target: 9,
+            time: 1.0,
+            ..morph::MorphInterpolator::ZERO
+        };
+        let m = morph::MorphGeometry::from_interpolators(vec![bad], 10).unwrap();
+        far.extension.set(morph::MORPH_PLUGIN_ID, Box::new(m));
+        let a = rpmorph_weights(&far).unwrap();
+        assert_eq!(a.weights, [vec![0.0], vec![0.0]]);
+        assert_eq!(a.times, [0.0, 1.0]);
+    }
 
     /// R-MO-10 as weights: S → E at f puts 1 − f on S and f on E; target 0 is the base (no
     /// weight); S = E puts 1 on S.
