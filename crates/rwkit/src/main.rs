@@ -67,8 +67,8 @@ enum Command {
         json: bool,
     },
     /// Play a clump's morph interpolators (RpMorph) for a time from the start: per atomic
-    /// the current interpolator, its targets, value and scale, and the morphed bounding
-    /// sphere.
+    /// the current interpolator, its targets, value and scale, the morphed bounding sphere
+    /// and vertex 0.
     Morph {
         /// The clump (`.dff`).
         clump: PathBuf,
@@ -80,7 +80,7 @@ enum Command {
         #[arg(long)]
         example_interpolators: bool,
         /// Print JSON: {"time","atomics":[{"atomic","interpolator","start","end","value",
-        /// "scale","fraction","bounding_sphere":{"center","radius"},…}]}.
+        /// "scale","fraction","bounding_sphere":{"center","radius"},"vertex_0",…}]}.
         #[arg(long)]
         json: bool,
     },

@@ -1,14 +1,15 @@
 //! `rwkit morph CLUMP.dff --time T [--json]`: plays every atomic's morph interpolators
 //! (RpMorph) from the start for `T` seconds (`RpMorphAtomicAddTime` with the default
 //! callback) and prints, per atomic, the current interpolator, its targets, value and scale,
-//! and the morphed bounding sphere (`RpAtomicGetBoundingSphere`).
+//! the morphed bounding sphere (`RpAtomicGetBoundingSphere`) and vertex 0 (the example's
+//! display, spec §5.2).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use rw_anim::morph;
 use rw_core::geometry::Geometry;
-use rw_core::types::Sphere;
+use rw_core::types::{Sphere, V3d};
 use rw_core::Engine;
 use serde_json::{json, Value};
 
@@ -37,6 +38,9 @@ pub struct AtomicMorph {
     pub fraction: f32,
     /// The morphed bounding sphere (object space).
     pub sphere: Sphere,
+    /// The morphed position of vertex 0 (R-MO-10), the example's sample vertex; `None`
+    /// for a geometry without vertices.
+    pub vertex_0: Option<V3d>,
 }
 
 fn engine() -> Result<Engine, String> {
@@ -90,6 +94,11 @@ pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, S
         let sphere = clump
             .atomic_bounding_sphere(i)
             .ok_or_else(|| format!("{}: atomic {i} has no morph target", path.display()))?;
+        let vertex_0 = morph::interpolated_vertices(g, &ip)
+            .map_err(|e| format!("{}: atomic {i}: {e}", path.display()))?
+            .positions
+            .first()
+            .copied();
         out.push(AtomicMorph {
             atomic: i,
             morph_targets: g.morph_targets.len(),
@@ -101,6 +110,7 @@ pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, S
             scale: ip.scale,
             fraction: ip.position,
             sphere,
+            vertex_0,
         });
     }
     Ok(out)
@@ -108,7 +118,8 @@ pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, S
 
 /// The JSON form: `{"time":T,"atomics":[{"atomic","morph_targets","interpolators",
 /// "interpolator" (null when none),"start","end","value","scale","fraction",
-/// "bounding_sphere":{"center":[x,y,z],"radius"}}]}`.
+/// "bounding_sphere":{"center":[x,y,z],"radius"},"vertex_0":[x,y,z] (null without
+/// vertices)}]}`.
 pub fn to_json(time: f32, atomics: &[AtomicMorph]) -> Value {
     let list: Vec<Value> = atomics
         .iter()
@@ -128,6 +139,7 @@ pub fn to_json(time: f32, atomics: &[AtomicMorph]) -> Value {
                     "center": [number(c.x), number(c.y), number(c.z)],
                     "radius": number(a.sphere.radius),
                 },
+                "vertex_0": a.vertex_0.map(|v| [number(v.x), number(v.y), number(v.z)]),
             })
         })
         .collect();
@@ -153,7 +165,7 @@ pub fn run(path: &Path, time: f32, example: bool, as_json: bool) -> Result<(), S
         let _ = writeln!(
             text,
             "atomic {}  {} targets, {} interpolators  interpolator {cur}  targets {} -> {}  \
-             value {} / scale {} (fraction {})  sphere ({}, {}, {}) r {}",
+             value {} / scale {} (fraction {})  sphere ({}, {}, {}) r {}  vertex 0 {}",
             a.atomic,
             a.morph_targets,
             a.interpolators,
@@ -165,7 +177,11 @@ pub fn run(path: &Path, time: f32, example: bool, as_json: bool) -> Result<(), S
             c.x,
             c.y,
             c.z,
-            a.sphere.radius
+            a.sphere.radius,
+            a.vertex_0.map_or_else(
+                || "none".to_string(),
+                |v| format!("({}, {}, {})", v.x, v.y, v.z)
+            )
         );
     }
     emit(&text)

@@ -38,8 +38,14 @@ fn f32_at(b: &[u8], o: usize) -> f32 {
 /// numMorphTargets} (3.4+ layout, no surface properties), then prelight colours (4 bytes a
 /// vertex, with PRELIT 0x08), texture coordinates (8 bytes a vertex per set, bits 16–23),
 /// triangles (8 bytes each), then per target: sphere, hasVertices, hasNormals, vertices,
-/// normals (12 bytes a vertex each).
-fn target_spheres(bytes: &[u8], format: u32, tris: u32, verts: u32, targets: u32) -> Vec<[f32; 4]> {
+/// normals (12 bytes a vertex each). Returns each target's sphere and vertex 0.
+fn target_spheres(
+    bytes: &[u8],
+    format: u32,
+    tris: u32,
+    verts: u32,
+    targets: u32,
+) -> Vec<([f32; 4], [f32; 3])> {
     let key: Vec<u8> = [format, tris, verts, targets]
         .iter()
         .flat_map(|x| x.to_le_bytes())
@@ -57,13 +63,11 @@ fn target_spheres(bytes: &[u8], format: u32, tris: u32, verts: u32, targets: u32
     o += 8 * tris as usize;
     let mut out = Vec::new();
     for _ in 0..targets {
-        out.push([
-            f32_at(bytes, o),
-            f32_at(bytes, o + 4),
-            f32_at(bytes, o + 8),
-            f32_at(bytes, o + 12),
-        ]);
         let (has_v, has_n) = (u32_at(bytes, o + 16), u32_at(bytes, o + 20));
+        assert_ne!(has_v, 0, "every target has vertices");
+        let at = |k: usize| f32_at(bytes, o + 4 * k);
+        // Words 0-3: the sphere; 4, 5: the flags; 6-8: vertex 0.
+        out.push(([at(0), at(1), at(2), at(3)], [at(6), at(7), at(8)]));
         o += 24 + 12 * nv * (has_v != 0) as usize + 12 * nv * (has_n != 0) as usize;
     }
     out
@@ -112,14 +116,24 @@ fn cli_morph_hand_at18() {
     assert!((f(&a["scale"]) - 0.166_666_7).abs() < 1e-5);
     assert!((f(&a["fraction"]) - 0.5).abs() < 1e-5);
     let bytes = std::fs::read(&path).unwrap();
-    let spheres = target_spheres(&bytes, 0x1007C, 3059, 1785, 13);
-    assert_near4(sphere_of(a), lerp4(spheres[1], spheres[2], 0.5), 1e-3);
+    let targets = target_spheres(&bytes, 0x1007C, 3059, 1785, 13);
+    assert_near4(sphere_of(a), lerp4(targets[1].0, targets[2].0, 0.5), 1e-3);
+    // Vertex 0 halfway between targets 1 and 2.
+    let (v1, v2) = (targets[1].1, targets[2].1);
+    let v0: Vec<f32> = a["vertex_0"].as_array().unwrap().iter().map(f).collect();
+    for k in 0..3 {
+        assert!(
+            (v0[k] - (v1[k] + (v2[k] - v1[k]) * 0.5)).abs() < 1e-3,
+            "{v0:?}"
+        );
+    }
     // The text form names the same state.
     let out = rwkit(&["morph", p, "--time", "0.25"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("interpolator 1"), "{text}");
     assert!(text.contains("targets 1 -> 2"), "{text}");
+    assert!(text.contains("vertex 0 ("), "{text}");
 }
 
 /// AT-19 through the CLI: world.dff has no interpolators (interpolator null, target 0's
@@ -134,7 +148,8 @@ fn cli_morph_world_example_at19() {
     let path = root.join(WORLD);
     let p = path.to_str().unwrap();
     let bytes = std::fs::read(&path).unwrap();
-    let spheres = target_spheres(&bytes, 0x10074, 1152, 625, 4);
+    let targets = target_spheres(&bytes, 0x10074, 1152, 625, 4);
+    let spheres: Vec<[f32; 4]> = targets.iter().map(|t| t.0).collect();
     assert_eq!(spheres[1], [0.0; 4], "§4.8: targets 1-3 have zero spheres");
 
     let v = json_of(&rwkit(&["morph", p, "--time", "0.75", "--json"]));
@@ -173,6 +188,11 @@ fn cli_morph_world_example_at19() {
     assert!((f(&a["value"]) - 2.0).abs() < 1e-4);
     assert!((f(&a["fraction"]) - 1.0).abs() < 1e-4);
     assert_near4(sphere_of(a), spheres[0], 1e-4);
+    // The shape is target 0's: vertex 0 is target 0's vertex 0.
+    let v0: Vec<f32> = a["vertex_0"].as_array().unwrap().iter().map(f).collect();
+    for k in 0..3 {
+        assert!((v0[k] - targets[0].1[k]).abs() < 1e-4, "{v0:?}");
+    }
 }
 
 /// Errors: a time that is not a finite number ≥ 0, a missing file, a file without a clump.
