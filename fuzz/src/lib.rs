@@ -95,6 +95,20 @@ pub enum Outcome {
     Rejected,
 }
 
+/// The engine the targets read with: the core plus the plugins whose stream codecs should be
+/// fuzzed through `RwFile::read`: RpMorph (0x105), RpDMorph (0x122), RpMatFX (0x120) and
+/// RpUVAnim (0x135).
+pub fn engine() -> Engine {
+    let mut e = Engine::init();
+    rw_anim::morph::attach(&mut e).expect("RpMorphPluginAttach on a fresh engine");
+    rw_anim::dmorph::attach(&mut e).expect("RpDMorphPluginAttach on a fresh engine");
+    rw_fx::matfx::attach(&mut e).expect("RpMatFXPluginAttach on a fresh engine");
+    rw_fx::uvanim::attach(&mut e).expect("RpUVAnimPluginAttach after RpMatFX");
+    e.open().expect("RwEngineOpen");
+    e.start().expect("RwEngineStart");
+    e
+}
+
 /// Runs one fuzz input through `target`'s reader: read; on success write, re-read and write
 /// again. Panics (the fuzzer's signal) when the written output does not read back or a second
 /// write differs from the first.
@@ -124,15 +138,6 @@ pub fn run(target: Target, data: &[u8]) -> Outcome {
     Outcome::RoundTripped
 }
 
-/// An engine with the core plugins, RpMatFX, RpUVAnim and RpDMorph (so clumps go through the
-/// typed 0x122 geometry codec too).
-fn engine() -> Engine {
-    let mut e = Engine::init();
-    rw_anim::dmorph::attach(&mut e).expect("a fresh engine takes RpDMorph");
-    rw_fx::matfx::attach(&mut e).expect("RpMatFX attaches to a new engine");
-    rw_fx::uvanim::attach(&mut e).expect("RpUVAnim attaches after RpMatFX");
-    e
-}
 
 /// The `uv_anim_dict` body: read the dictionary with RpUVAnim's schema, write it, read that
 /// back and write it again identically; every entry that reads can be set on a material.

@@ -1,9 +1,9 @@
 //! # rw-anim — RenderWare Graphics animation in Rust
 //!
 //! Part C of the User Guide Volume II: quaternions (RtQuat), slerps (RtSlerp), the animation
-//! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey) and
-//! skinning (RpSkin), on rw-core's streams and plugin registry; and delta morphing (RpDMorph,
-//! Part D chapter 21).
+//! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey),
+//! skinning (RpSkin), morph-target animation (RpMorph) and delta morphing (RpDMorph), on
+//! rw-core's streams and plugin registry.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -12,6 +12,7 @@ pub mod anim;
 pub mod cmpkey;
 pub mod dmorph;
 pub mod hanim;
+pub mod morph;
 pub mod quat;
 pub mod skin;
 pub mod slerp;

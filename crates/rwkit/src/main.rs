@@ -12,6 +12,7 @@ mod convert;
 mod dmorph;
 mod export;
 mod info;
+mod morph;
 mod pose;
 mod uvanim;
 
@@ -98,6 +99,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Play a clump's morph interpolators (RpMorph) for a time from the start: per atomic
+    /// the current interpolator, its targets, value and scale, the morphed bounding sphere
+    /// and vertex 0.
+    Morph {
+        /// The clump (`.dff`).
+        clump: PathBuf,
+        /// The time in seconds (≥ 0) played from interpolator 0.
+        #[arg(long, allow_negative_numbers = true)]
+        time: f32,
+        /// Give geometries of several morph targets and no interpolators the morph
+        /// example's (0→1→0→2→0→3→0, durations i/2 and (i+1)/2 s).
+        #[arg(long)]
+        example_interpolators: bool,
+        /// Print JSON: {"time","atomics":[{"atomic","interpolator","start","end","value",
+        /// "scale","fraction","bounding_sphere":{"center","radius"},"vertex_0",…}]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -135,6 +154,12 @@ fn main() -> ExitCode {
             time,
             json,
         } => dmorph::run(&clump, &anim, time, json),
+        Command::Morph {
+            clump,
+            time,
+            example_interpolators,
+            json,
+        } => morph::run(&clump, time, example_interpolators, json),
         Command::Convert {
             input,
             output,

@@ -34,8 +34,13 @@ fn engine() -> Result<Engine, String> {
 }
 
 fn read_clump(path: &Path) -> Result<Clump, String> {
+    read_clump_with(path, &engine()?)
+}
+
+/// The first clump of the file at `path`, read with `engine`'s plugins.
+pub(crate) fn read_clump_with(path: &Path, engine: &Engine) -> Result<Clump, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let read = RwFile::read(&bytes, &engine()?).map_err(|e| format!("{}: {e}", path.display()))?;
+    let read = RwFile::read(&bytes, engine).map_err(|e| format!("{}: {e}", path.display()))?;
     read.file
         .objects
         .into_iter()
@@ -135,7 +140,7 @@ pub fn matrix16(m: &RwMatrix) -> [f32; 16] {
 }
 
 /// An f32 as the shortest decimal that reads back as the same f32.
-fn number(x: f32) -> Value {
+pub(crate) fn number(x: f32) -> Value {
     x.to_string()
         .parse::<f64>()
         .ok()
@@ -160,7 +165,7 @@ pub fn to_json(p: &Pose) -> Value {
 }
 
 /// Writes `text` to standard output; a closed pipe (`rwkit pose … | head`) is not an error.
-fn emit(text: &str) -> Result<(), String> {
+pub(crate) fn emit(text: &str) -> Result<(), String> {
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),

@@ -145,7 +145,7 @@ pub fn sanitize(track: &[TrackKey]) -> Vec<TrackKey> {
 }
 
 /// The smallest `f32` greater than `t` (for finite `t ≥ 0`).
-fn next_up(t: f32) -> f32 {
+pub(crate) fn next_up(t: f32) -> f32 {
     if t.is_finite() && t >= 0.0 {
         f32::from_bits(t.to_bits() + 1)
     } else {
@@ -183,27 +183,50 @@ pub fn add_animation(
                 Property::Translation,
             ),
         ] {
-            let sampler = Index::new(samplers.len() as u32);
-            samplers.push(Sampler {
-                extensions: None,
-                extras: Default::default(),
-                input,
-                interpolation: Valid(Interpolation::Linear),
-                output,
-            });
-            channels.push(Channel {
-                sampler,
-                target: Target {
-                    extensions: None,
-                    extras: Default::default(),
-                    node: Index::new(node),
-                    path: Valid(path),
-                },
-                extensions: None,
-                extras: Default::default(),
-            });
+            push_channel(&mut samplers, &mut channels, input, output, node, path);
         }
     }
+    push_animation(root, name, channels, samplers)
+}
+
+/// Adds a LINEAR sampler from `input` (times) to `output` and a channel driving `path` of
+/// glTF node `node` with it.
+pub(crate) fn push_channel(
+    samplers: &mut Vec<Sampler>,
+    channels: &mut Vec<Channel>,
+    input: Index<json::Accessor>,
+    output: Index<json::Accessor>,
+    node: u32,
+    path: Property,
+) {
+    let sampler = Index::new(samplers.len() as u32);
+    samplers.push(Sampler {
+        extensions: None,
+        extras: Default::default(),
+        input,
+        interpolation: Valid(Interpolation::Linear),
+        output,
+    });
+    channels.push(Channel {
+        sampler,
+        target: Target {
+            extensions: None,
+            extras: Default::default(),
+            node: Index::new(node),
+            path: Valid(path),
+        },
+        extensions: None,
+        extras: Default::default(),
+    });
+}
+
+/// Adds the animation `name` of `channels` (none when empty); returns the channel count.
+pub(crate) fn push_animation(
+    root: &mut Root,
+    name: &str,
+    channels: Vec<Channel>,
+    samplers: Vec<Sampler>,
+) -> usize {
     let count = channels.len();
     if count > 0 {
         root.push(json::Animation {
