@@ -960,10 +960,10 @@ fn sample_weights(times: &[f32], values: &[f32], targets: usize, time: f32) -> V
     key(times.len() - 1)
 }
 
-/// The positions a glTF viewer shows for the first primitive of mesh 0 with its animation
-/// 0 at `time`: base + Σ weight·delta.
-fn morphed_positions(doc: &Doc, time: f32) -> Vec<Vec3> {
-    let prim = &doc.json["meshes"][0]["primitives"][0];
+/// The positions a glTF viewer shows for the first primitive of `mesh` with the first
+/// sampler of animation 0 at `time`: base + Σ weight·delta.
+fn morphed_positions(doc: &Doc, mesh: usize, time: f32) -> Vec<Vec3> {
+    let prim = &doc.json["meshes"][mesh]["primitives"][0];
     let base = doc.attribute(prim, "POSITION").unwrap();
     let targets = prim["targets"].as_array().unwrap();
     let anim = &doc.json["animations"][0];
@@ -1066,7 +1066,7 @@ fn morph_clump_exports_targets_and_weights() {
     }
     let extent = extent(&g.morph_targets[0].vertices);
     for time in [0.0, 0.05, 0.25, 0.9, 1.5, 1.99] {
-        let got = morphed_positions(&doc, time);
+        let got = morphed_positions(&doc, 0, time);
         let want = rw_morphed_positions(&clump, time);
         let err = relative_error(&got, &want, extent);
         assert!(err < 1e-4, "t = {time}: relative error {err}");
@@ -1125,10 +1125,85 @@ fn morph_chain_with_jumps_exports_valid_weights() {
     let extent = extent(&clump.atomic_geometry(0).unwrap().morph_targets[0].vertices);
     for time in [0.5, 1.25, 1.75] {
         let err = relative_error(
-            &morphed_positions(&doc, time),
+            &morphed_positions(&doc, 0, time),
             &rw_morphed_positions(clump, time),
             extent,
         );
+        assert!(err < 1e-4, "t = {time}: relative error {err}");
+    }
+    if let Some(report) = validate(&[glb]) {
+        assert_no_errors(&report);
+    }
+}
+
+fn dmorph_engine() -> Engine {
+    let mut e = Engine::init();
+    rw_anim::dmorph::attach(&mut e).unwrap();
+    e.open().unwrap();
+    e.start().unwrap();
+    e
+}
+
+/// RenderWare's shape of face.dff's DMorph atomic after `RpDMorphAtomicSetAnimation` and
+/// `RpDMorphAtomicAddTime(time)`, applied by the atomic's render-time vertex update.
+fn rw_dmorphed_positions(clump: &Clump, dma: &Path, time: f32) -> Vec<Vec3> {
+    use rw_anim::dmorph;
+    let anim = std::sync::Arc::new(dmorph::DMorphAnimation::read(dma).unwrap());
+    let mut c = clump.clone();
+    let i = (0..c.atomics.len())
+        .find(|&i| dmorph::geometry_get_num_dmorph_targets(c.atomic_geometry(i).unwrap()) > 0)
+        .expect("a DMorph atomic");
+    let g = c.atomic_geometry(i).unwrap().clone();
+    dmorph::atomic_set_animation(&mut c.atomics[i], &g, Some(anim)).unwrap();
+    dmorph::atomic_add_time(&mut c.atomics[i], time).unwrap();
+    assert!(dmorph::clump_atomic_build(&mut c, i).unwrap());
+    c.atomic_geometry(i).unwrap().morph_targets[0]
+        .vertices
+        .clone()
+}
+
+/// face.dff with face.dma (`--dma`): every delta target becomes a glTF morph target whose
+/// POSITION deltas are the target's runs expanded (zero elsewhere), the animation "morph"
+/// has one `weights` channel, the validator finds no errors, and at any time the viewer's
+/// shape (base + Σ weight·delta) is RenderWare's (SetAnimation, AddTime, vertex update).
+#[test]
+fn dmorph_clump_exports_delta_targets_and_weights() {
+    let Some(root) = corpus() else { return };
+    let dir = root.join("rwsdk37/examples/dmorph/models");
+    let (dff, dma) = (dir.join("face.dff"), dir.join("face.dma"));
+    let glb = out_dir().join("face-dmorph.glb");
+    export(&dff, &[], &["--dma", dma.to_str().unwrap()], &glb);
+    let doc = parse_glb(&std::fs::read(&glb).unwrap());
+    let clump = RwFile::read(&std::fs::read(&dff).unwrap(), &dmorph_engine())
+        .unwrap()
+        .file
+        .clump()
+        .unwrap()
+        .clone();
+    let meshes: Vec<usize> = (0..doc.json["meshes"].as_array().unwrap().len())
+        .filter(|&m| doc.json["meshes"][m]["primitives"][0]["targets"].is_array())
+        .collect();
+    assert_eq!(meshes.len(), 1, "face.dff has one DMorph geometry");
+    let mesh = meshes[0];
+    let targets = doc.json["meshes"][mesh]["primitives"][0]["targets"]
+        .as_array()
+        .unwrap();
+    assert_eq!(targets.len(), 2, "face.dff's DMorph geometry has 2 targets");
+    let anims = doc.json["animations"].as_array().unwrap();
+    assert_eq!(anims.len(), 1);
+    assert_eq!(anims[0]["name"], "morph");
+    assert_eq!(anims[0]["channels"][0]["target"]["path"], "weights");
+    let want0 = rw_dmorphed_positions(&clump, &dma, 0.0);
+    let extent = extent(&want0);
+    let moved = relative_error(&rw_dmorphed_positions(&clump, &dma, 0.55), &want0, extent);
+    assert!(
+        moved > 1e-3,
+        "the face moves between 0 and 0.55 s ({moved})"
+    );
+    for time in [0.0, 0.1, 0.55, 1.0, 1.35, 1.99] {
+        let got = morphed_positions(&doc, mesh, time);
+        let want = rw_dmorphed_positions(&clump, &dma, time);
+        let err = relative_error(&got, &want, extent);
         assert!(err < 1e-4, "t = {time}: relative error {err}");
     }
     if let Some(report) = validate(&[glb]) {

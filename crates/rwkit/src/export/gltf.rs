@@ -45,6 +45,7 @@ use json::scene::UnitQuaternion;
 use json::texture::{MagFilter, MinFilter, WrappingMode};
 use json::validation::Checked::Valid;
 use json::{Index, Root};
+use rw_anim::dmorph::DMorphAnimation;
 use rw_anim::hanim::{self, NodeInfo};
 use rw_anim::skin::{self, Skin};
 use rw_core::clump::Clump;
@@ -93,6 +94,9 @@ pub struct Options {
     pub txds: Vec<PathBuf>,
     /// The clump's up axis.
     pub up: UpAxis,
+    /// A DMorph animation (`.dma`) played on the clump's delta-morph targets, exported as
+    /// `weights` channels.
+    pub dma: Option<PathBuf>,
 }
 
 /// Counts of what an export wrote.
@@ -141,16 +145,22 @@ pub fn export(opts: &Options) -> Result<Exported, String> {
         .clump_mut()
         .ok_or_else(|| format!("{input}: no clump in the file"))?;
     let mut b = Builder::new(texture_reader(opts)?);
+    if let Some(path) = &opts.dma {
+        let a = DMorphAnimation::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        b.dma = Some(Arc::new(a));
+    }
     b.build(clump, opts)?;
     b.finish()
 }
 
-/// An engine with the plugins whose data the export reads (RpHAnim, RpSkin, RpMorph).
+/// An engine with the plugins whose data the export reads (RpHAnim, RpSkin, RpMorph,
+/// RpDMorph).
 fn engine() -> Result<Engine, String> {
     let mut e = Engine::init();
     hanim::attach(&mut e).map_err(|e| e.to_string())?;
     skin::attach(&mut e).map_err(|e| e.to_string())?;
     rw_anim::morph::attach(&mut e).map_err(|e| e.to_string())?;
+    rw_anim::dmorph::attach(&mut e).map_err(|e| e.to_string())?;
     e.open().map_err(|e| e.to_string())?;
     e.start().map_err(|e| e.to_string())?;
     Ok(e)
@@ -236,6 +246,8 @@ struct Builder {
     mesh_weights: HashMap<usize, WeightsAnimation>,
     /// `(node, mesh key)` of every node showing a mesh with a weights animation.
     weight_nodes: Vec<(u32, usize)>,
+    /// The DMorph animation for delta-morph targets (`--dma`).
+    dma: Option<Arc<DMorphAnimation>>,
     summary: Summary,
 }
 
@@ -263,6 +275,7 @@ impl Builder {
             skins: Vec::new(),
             joints: Vec::new(),
             mesh_weights: HashMap::new(),
+            dma: None,
             weight_nodes: Vec::new(),
             summary: Summary::default(),
         }
@@ -492,7 +505,16 @@ impl Builder {
         let mesh = match self.meshes.get(&key) {
             Some(m) => *m,
             None => {
-                let morph = gltf_morph::rpmorph(geometry);
+                let morph = match gltf_morph::rpmorph(geometry) {
+                    Some(m) => Some(m),
+                    None => match gltf_morph::dmorph(geometry, self.dma.as_ref()) {
+                        Ok(m) => m,
+                        Err(e) => {
+                            self.warn(format!("atomic {i}: delta targets not exported: {e}"));
+                            None
+                        }
+                    },
+                };
                 let m = self.add_mesh(geometry, skin, morph.as_ref(), &format!("atomic {i}"));
                 self.meshes.insert(key, m);
                 if let Some(a) = morph.and_then(|m| m.animation).filter(|_| m.is_some()) {

@@ -4,8 +4,9 @@
 //! POSITION (and NORMAL) deltas relative to the exported base shape, plus an optional
 //! [`WeightsAnimation`] — whatever its source. [`rpmorph`] builds one from RpMorph: the
 //! base is morph target 0, glTF target `k − 1` is RenderWare target `k` minus target 0, and
-//! the animation samples the interpolator chain. (A delta-morph source plugs in the same
-//! way: its targets already are deltas.)
+//! the animation samples the interpolator chain. [`dmorph`] builds one from RpDMorph: its
+//! targets already are deltas to the base (expanded from their runs), and a `.dma`
+//! animation's contribution values are the weights.
 //!
 //! RpMorph's shape at fraction `f` of interpolator `S → E` is `T_S + (T_E − T_S)·f`
 //! (R-MO-10) = `T_0 + (1 − f)·(T_S − T_0) + f·(T_E − T_0)`: weight `1 − f` on target `S` and
@@ -15,6 +16,9 @@
 
 use gltf_json::animation::Property;
 use gltf_json::Root;
+use std::sync::Arc;
+
+use rw_anim::dmorph::{self, DMorphAnimation};
 use rw_anim::morph;
 use rw_core::atomic::Interpolator;
 use rw_core::geometry::Geometry;
@@ -94,6 +98,57 @@ pub fn rpmorph(g: &Geometry) -> Option<MeshMorph> {
         targets,
         animation: rpmorph_weights(g),
     })
+}
+
+/// The RpDMorph delta targets of a geometry as glTF morph targets, every target in
+/// RenderWare order so that target `k`'s contribution value is glTF weight `k` (a removed
+/// target, or one that morphs only normals, gets zero POSITION deltas). With `animation`
+/// (a `.dma`), the weights are its contribution values sampled at every frame boundary of
+/// one pass of its longest sequence (`RpDMorphAtomicAddAnimTime` from
+/// `RpDMorphAtomicSetAnimation`): linear between boundaries, as glTF's LINEAR plays them.
+/// `Ok(None)` for a geometry without delta targets.
+pub fn dmorph(
+    g: &Geometry,
+    animation: Option<&Arc<DMorphAnimation>>,
+) -> Result<Option<MeshMorph>, String> {
+    let dense = dmorph::dense_deltas(g).map_err(|e| e.to_string())?;
+    if dense.is_empty() {
+        return Ok(None);
+    }
+    let n = usize::try_from(g.num_vertices).unwrap_or(0);
+    let arrays =
+        |v: Option<Vec<rw_core::types::V3d>>| v.map(|v| v.into_iter().map(finite).collect());
+    let targets = dense
+        .into_iter()
+        .enumerate()
+        .map(|(k, t)| TargetDeltas {
+            name: t.name.unwrap_or_else(|| format!("delta target {k}")),
+            positions: arrays(t.positions).unwrap_or_else(|| vec![[0.0; 3]; n]),
+            normals: arrays(t.normals),
+        })
+        .collect::<Vec<_>>();
+    let animation = match animation {
+        None => None,
+        Some(a) => dmorph_weights(a, targets.len())?,
+    };
+    Ok(Some(MeshMorph { targets, animation }))
+}
+
+/// The weights of `targets` delta targets played by a DMorph animation over one pass of its
+/// longest sequence (`None` when no sequence has a positive length).
+fn dmorph_weights(
+    a: &Arc<DMorphAnimation>,
+    targets: usize,
+) -> Result<Option<WeightsAnimation>, String> {
+    let end = (0..a.num_dmorph_targets())
+        .filter_map(|t| dmorph::sequence_duration(a, t))
+        .fold(0.0f32, f32::max);
+    if !(end.is_finite() && end > 0.0) {
+        return Ok(None);
+    }
+    let times = dmorph::boundary_times(a, end).map_err(|e| e.to_string())?;
+    let weights = dmorph::sample_weights(a, targets, &times).map_err(|e| e.to_string())?;
+    Ok(Some(WeightsAnimation { times, weights }))
 }
 
 /// The weights of `targets` glTF targets (RenderWare targets 1..) for the RpMorph blend of

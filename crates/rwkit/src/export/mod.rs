@@ -37,6 +37,10 @@ pub enum ExportCommand {
         /// buildings) adds a root node turning Z-up into glTF's Y-up.
         #[arg(long, value_enum, default_value = "y")]
         up: gltf::UpAxis,
+        /// A DMorph animation (.dma) of the clump's delta-morph targets, exported as
+        /// `weights` channels of the animation "morph".
+        #[arg(long, value_name = "DMA")]
+        dma: Option<PathBuf>,
     },
 }
 
@@ -49,6 +53,7 @@ pub fn run(cmd: ExportCommand) -> Result<(), String> {
             texture_dirs,
             txds,
             up,
+            dma,
         } => {
             let output = output.unwrap_or_else(|| gltf::default_output(&input));
             let opts = gltf::Options {
@@ -57,6 +62,7 @@ pub fn run(cmd: ExportCommand) -> Result<(), String> {
                 texture_dirs,
                 txds,
                 up,
+                dma,
             };
             let out = gltf::export(&opts)?;
             for w in &out.warnings {
