@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use rw_core::{Engine, RwFile};
+use rw_core::RwFile;
 
 pub fn run(file: &Path) -> ExitCode {
     let bytes = match std::fs::read(file) {
@@ -37,7 +37,7 @@ pub fn run(file: &Path) -> ExitCode {
 
 /// The notes of a valid file, or the one line saying why it is not valid.
 pub fn check_bytes(bytes: &[u8]) -> Result<Vec<String>, String> {
-    let engine = Engine::default();
+    let engine = crate::plugins::engine()?;
     let out = RwFile::read(bytes, &engine).map_err(|e| e.to_string())?;
     if let Some(d) = out.diagnostics.iter().find(|d| d.invalid) {
         return Err(d.to_string());

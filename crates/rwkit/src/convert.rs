@@ -3,11 +3,11 @@
 use std::path::Path;
 
 use rw_core::file::write_file_atomically;
-use rw_core::{Engine, RwFile};
+use rw_core::RwFile;
 
 pub fn run(input: &Path, output: &Path, strip_padding: bool) -> Result<(), String> {
     let bytes = std::fs::read(input).map_err(|e| format!("{}: {e}", input.display()))?;
-    let engine = Engine::default();
+    let engine = crate::plugins::engine()?;
     let mut out = RwFile::read(&bytes, &engine).map_err(|e| format!("{}: {e}", input.display()))?;
     if strip_padding {
         out.file.trailing.clear();

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use rw_anim::dmorph::{self, DMorphAnimation};
 use rw_core::clump::Clump;
-use rw_core::{Engine, Object, RwFile};
+use rw_core::{Object, RwFile};
 use serde_json::{json, Value};
 
 /// One target's value.
@@ -35,17 +35,10 @@ pub struct AtomicValues {
     pub targets: Vec<TargetValue>,
 }
 
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    dmorph::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
-}
-
 fn read_clump(path: &Path) -> Result<Clump, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let read = RwFile::read(&bytes, &engine()?).map_err(|e| format!("{}: {e}", path.display()))?;
+    let read = RwFile::read(&bytes, &crate::plugins::engine()?)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     read.file
         .objects
         .into_iter()

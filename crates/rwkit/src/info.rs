@@ -14,7 +14,7 @@ use rw_core::{Engine, Object, RwFile};
 use serde_json::{json, Value};
 
 pub fn run(file: Option<&Path>, sample: bool, as_json: bool) -> Result<(), String> {
-    let engine = Engine::default();
+    let engine = crate::plugins::engine()?;
     let (name, bytes) = if sample {
         (
             "built-in sample (cube clump)".to_string(),

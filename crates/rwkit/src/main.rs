@@ -13,6 +13,7 @@ mod dmorph;
 mod export;
 mod info;
 mod morph;
+mod plugins;
 mod pose;
 mod uvanim;
 

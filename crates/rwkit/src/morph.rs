@@ -10,7 +10,6 @@ use std::path::Path;
 use rw_anim::morph;
 use rw_core::geometry::Geometry;
 use rw_core::types::{Sphere, V3d};
-use rw_core::Engine;
 use serde_json::{json, Value};
 
 use crate::pose::{emit, number, read_clump_with};
@@ -43,14 +42,6 @@ pub struct AtomicMorph {
     pub vertex_0: Option<V3d>,
 }
 
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    morph::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
-}
-
 /// The morph example's interpolators (`examples/morph`, spec §5.2) on a geometry of `n ≥ 2`
 /// targets that has none: for i = 1..n−1, `2(i−1)`: 0 → i over i/2 s and `2(i−1)+1`: i → 0
 /// over (i+1)/2 s, so the globe goes 0→1→0→2→0→3→0.
@@ -77,7 +68,7 @@ pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, S
     if !(time.is_finite() && time >= 0.0) {
         return Err(format!("--time {time}: not a finite number of seconds ≥ 0"));
     }
-    let mut clump = read_clump_with(path, &engine()?)?;
+    let mut clump = read_clump_with(path, &crate::plugins::engine()?)?;
     if example {
         for g in clump.geometries_mut() {
             example_interpolators(g)?;

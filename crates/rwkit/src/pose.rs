@@ -25,16 +25,8 @@ pub struct Pose {
     pub time: f32,
 }
 
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    hanim::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
-}
-
 fn read_clump(path: &Path) -> Result<Clump, String> {
-    read_clump_with(path, &engine()?)
+    read_clump_with(path, &crate::plugins::engine()?)
 }
 
 /// The first clump of the file at `path`, read with `engine`'s plugins.

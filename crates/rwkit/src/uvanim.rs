@@ -14,18 +14,9 @@ use std::sync::Arc;
 
 use rw_core::material::Material;
 use rw_core::{Engine, Object, RwFile};
-use rw_fx::matfx::{self, UvMatrix};
+use rw_fx::matfx::UvMatrix;
 use rw_fx::uvanim::{self, UvAnim, UvAnimMaterial};
 use serde_json::{json, Value};
-
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    matfx::attach(&mut e).map_err(|e| e.to_string())?;
-    uvanim::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
-}
 
 /// The matrix as two rows of three (`u'` row, then `v'` row).
 pub fn rows(m: &UvMatrix) -> [[f32; 3]; 2] {
@@ -139,7 +130,7 @@ fn collect(file: &Path, uva: Option<&Path>, time: f32) -> Result<Vec<MaterialOut
     if !time.is_finite() {
         return Err(format!("--time {time}: not a finite number of seconds"));
     }
-    let e = engine()?;
+    let e = crate::plugins::engine()?;
     if is_uva(file) {
         if uva.is_some() {
             return Err("--uva is for .dff and .bsp files".into());

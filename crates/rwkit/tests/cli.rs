@@ -133,7 +133,7 @@ fn check_bad_input_exits_1() {
     assert_eq!(o.status.code(), Some(1));
 }
 
-/// `convert` reproduces corpus files, and a failing conversion leaves an existing OUT as it was.
+/// `convert` reproduces every corpus file, and a failing conversion leaves an existing OUT as it was.
 #[test]
 fn convert_round_trip_and_failure_keeps_output() {
     let sample = tmp("sample.dff");
@@ -146,19 +146,16 @@ fn convert_round_trip_and_failure_keeps_output() {
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(std::fs::read(&sample).unwrap(), b"keep me");
     let Some(root) = corpus() else { return };
-    for rel in [
-        "gta/wuzimu.dff",
-        "rwsdk37/viewers/wrldview/models/dungeon.bsp",
-        "gta/dxtDecoding.txd",
-    ] {
-        let src = root.join(rel);
+    // Every corpus file, read with every plugin rwkit attaches (typed skin, HAnim, morph,
+    // delta morph, MatFX, UV animation ...), writes back byte-identical.
+    for src in corpus_files(&root) {
         let out = tmp("out.bin");
         let o = rwkit(&["convert", src.to_str().unwrap(), out.to_str().unwrap()]);
-        assert!(o.status.success(), "{rel}");
-        assert_eq!(
-            std::fs::read(&out).unwrap(),
-            std::fs::read(&src).unwrap(),
-            "{rel}"
+        assert!(o.status.success(), "{}", src.display());
+        assert!(
+            std::fs::read(&out).unwrap() == std::fs::read(&src).unwrap(),
+            "{} does not round-trip",
+            src.display()
         );
     }
     let out = tmp("stripped.dff");

@@ -137,7 +137,7 @@ pub struct Exported {
 pub fn export(opts: &Options) -> Result<Exported, String> {
     let input = opts.input.display().to_string();
     let bytes = std::fs::read(&opts.input).map_err(|e| format!("{input}: {e}"))?;
-    let engine = engine()?;
+    let engine = crate::plugins::engine()?;
     let mut file = RwFile::read(&bytes, &engine)
         .map_err(|e| format!("{input}: {e}"))?
         .file;
@@ -151,19 +151,6 @@ pub fn export(opts: &Options) -> Result<Exported, String> {
     }
     b.build(clump, opts)?;
     b.finish()
-}
-
-/// An engine with the plugins whose data the export reads (RpHAnim, RpSkin, RpMorph,
-/// RpDMorph).
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    hanim::attach(&mut e).map_err(|e| e.to_string())?;
-    skin::attach(&mut e).map_err(|e| e.to_string())?;
-    rw_anim::morph::attach(&mut e).map_err(|e| e.to_string())?;
-    rw_anim::dmorph::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
 }
 
 /// The texture lookup: the given dictionaries and `<dir>/<stem>.txd` as the current
