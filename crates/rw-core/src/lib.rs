@@ -44,6 +44,7 @@ pub mod texture_read;
 pub mod txd;
 pub mod types;
 pub mod world;
+pub mod world_walk;
 
 pub use engine::Engine;
 pub use error::{Diagnostic, Error, ErrorKind, Result};
