@@ -1,0 +1,631 @@
+//! The RpCollision queries (spec ch27-29 §3.1–3.11): world triangles, world sectors, atomics
+//! by bounding sphere, geometry triangles and atomic triangles.
+
+use std::ops::ControlFlow;
+
+use rw_core::atomic::{Interpolator, COLLISION_TEST};
+use rw_core::clump::Clump;
+use rw_core::frame::FrameId;
+use rw_core::geometry::Geometry;
+use rw_core::types::{BBox, RwMatrix, Sphere, V3d};
+use rw_core::world::World;
+use rw_core::world_walk::{SectorId, WorldWalk};
+
+use super::tree::CollTree;
+use super::{
+    geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle,
+    Intersection, Result,
+};
+use crate::intersection::{
+    bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox,
+    sphere_sphere, sphere_triangle,
+};
+
+/// Line hits are accepted for `t ∈ [−1e-5, 1 + 1e-5]` (R-LT-4).
+const T_MIN: f32 = -1e-5;
+const T_MAX: f32 = 1.0 + 1e-5;
+
+/// A validated triangle-query primitive.
+#[derive(Debug, Clone, Copy)]
+enum Prim {
+    Line { start: V3d, delta: V3d },
+    Sphere(Sphere),
+    Box(BBox),
+}
+
+fn invalid(function: &'static str, reason: impl Into<String>) -> CollisionError {
+    CollisionError::Invalid {
+        function,
+        reason: reason.into(),
+    }
+}
+
+fn check_sphere(function: &'static str, s: &Sphere) -> Result<()> {
+    if !s.center.is_finite() || !s.radius.is_finite() || s.radius < 0.0 {
+        return Err(invalid(function, format!("sphere {s:?}")));
+    }
+    Ok(())
+}
+
+/// R-CB-6 and finite values, for every primitive.
+fn validate(function: &'static str, p: &Intersection) -> Result<()> {
+    match p {
+        Intersection::Line(l) => {
+            if !l.start.is_finite() || !l.end.is_finite() {
+                return Err(invalid(function, format!("line {l:?}")));
+            }
+            if l.start == l.end {
+                return Err(CollisionError::DegenerateLine(function));
+            }
+        }
+        Intersection::Point(p) => {
+            if !p.is_finite() {
+                return Err(invalid(function, format!("point {p}")));
+            }
+        }
+        Intersection::Sphere(s) => check_sphere(function, s)?,
+        Intersection::Atomic(a) => check_sphere(function, &a.sphere)?,
+        Intersection::Box(b) => {
+            if !b.inf.is_finite() || !b.sup.is_finite() || b.inf.cmpgt(b.sup).any() {
+                return Err(invalid(function, format!("box {b:?}")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The triangle-query primitive for `p` (POINT is unsupported, R-CB-7).
+fn triangle_prim(function: &'static str, p: &Intersection) -> Result<Prim> {
+    validate(function, p)?;
+    Ok(match *p {
+        Intersection::Line(l) => Prim::Line {
+            start: l.start,
+            delta: l.delta(),
+        },
+        Intersection::Sphere(s) => Prim::Sphere(s),
+        Intersection::Atomic(a) => Prim::Sphere(a.sphere),
+        Intersection::Box(b) => Prim::Box(b),
+        Intersection::Point(_) => {
+            return Err(CollisionError::Unsupported {
+                function,
+                kind: p.type_name(),
+            })
+        }
+    })
+}
+
+/// Padding of boxes for line traversal: covers the triangle test's edge tolerance and the
+/// rounding of interval arithmetic, so that the tree walk never skips a brute-force hit.
+fn line_pad(start: V3d, delta: V3d, b: &BBox) -> f32 {
+    let scale = b.sup.abs().max(b.inf.abs()).max_element() + (b.sup - b.inf).max_element();
+    scale * 2e-5 + (start.abs().max_element() + delta.abs().max_element()) * 2e-6
+}
+
+/// Padding of a sphere's bounding cube (rounding of `v − c` against `c ± r`).
+fn sphere_cube(s: &Sphere) -> BBox {
+    let r = s.radius + (s.center.abs().max_element() + s.radius) * 1e-6;
+    BBox {
+        sup: s.center + V3d::splat(r),
+        inf: s.center - V3d::splat(r),
+    }
+}
+
+#[inline]
+fn unit_normal(v: &[V3d; 3]) -> V3d {
+    (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
+}
+
+#[inline]
+fn test_triangle(p: &Prim, v: &[V3d; 3]) -> Option<(V3d, f32)> {
+    match p {
+        Prim::Line { start, delta } => {
+            line_triangle(*start, *delta, v[0], v[1], v[2]).map(|t| (unit_normal(v), t))
+        }
+        Prim::Sphere(s) => sphere_triangle(s, v[0], v[1], v[2]).map(|h| {
+            let d = if s.radius > 0.0 {
+                h.distance / s.radius
+            } else {
+                0.0
+            };
+            (h.normal, d)
+        }),
+        Prim::Box(b) => bbox_triangle(b, v[0], v[1], v[2]).then(|| (unit_normal(v), 0.0)),
+    }
+}
+
+/// The triangles of one sector or geometry.
+struct Tris<'a> {
+    verts: &'a [V3d],
+    tris: &'a [[u16; 3]],
+    tree: Option<&'a CollTree>,
+}
+
+impl Tris<'_> {
+    #[inline]
+    fn get(&self, i: usize) -> Option<[V3d; 3]> {
+        let t = self.tris.get(i)?;
+        Some([
+            *self.verts.get(usize::from(t[0]))?,
+            *self.verts.get(usize::from(t[1]))?,
+            *self.verts.get(usize::from(t[2]))?,
+        ])
+    }
+
+    /// Tests triangle `i`, reports a hit. With `clip`, line hits beyond `*far` are skipped and
+    /// each hit lowers `*far`.
+    #[inline]
+    fn one<F>(&self, i: usize, p: &Prim, far: &mut f32, clip: bool, cb: &mut F) -> ControlFlow<()>
+    where
+        F: FnMut(&CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let Some(v) = self.get(i) else {
+            return ControlFlow::Continue(());
+        };
+        if let Some((normal, d)) = test_triangle(p, &v) {
+            if clip {
+                if d > *far {
+                    return ControlFlow::Continue(());
+                }
+                *far = d;
+            }
+            let ct = CollisionTriangle {
+                normal,
+                point: v[0],
+                index: i,
+                vertices: v,
+            };
+            return cb(&ct, d);
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Every triangle hit by `p`: through the tree (front to back for lines) or, without a
+    /// tree, in ascending index order.
+    fn for_all<F>(&self, p: &Prim, far: &mut f32, clip: bool, cb: &mut F) -> ControlFlow<()>
+    where
+        F: FnMut(&CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let Some(tree) = self.tree else {
+            for i in 0..self.tris.len() {
+                self.one(i, p, far, clip, cb)?;
+            }
+            return ControlFlow::Continue(());
+        };
+        let map = |e: usize| match &tree.map {
+            Some(m) => m.get(e).map(|&x| usize::from(x)),
+            None => Some(e),
+        };
+        let mut flow = ControlFlow::Continue(());
+        let mut leaf = |first: usize, count: usize, far: &mut f32| {
+            for e in first..first + count {
+                if let Some(i) = map(e) {
+                    if self.one(i, p, far, clip, cb).is_break() {
+                        flow = ControlFlow::Break(());
+                        return false;
+                    }
+                }
+            }
+            true
+        };
+        match p {
+            Prim::Line { start, delta } => {
+                let pad = line_pad(*start, *delta, &tree.bbox);
+                tree.for_leaves_on_line(*start, *delta, T_MIN, far, pad, &mut leaf);
+            }
+            Prim::Sphere(s) => {
+                let mut f = *far;
+                tree.for_leaves_in_bbox(&sphere_cube(s), |a, n| leaf(a, n, &mut f));
+            }
+            Prim::Box(b) => {
+                let mut f = *far;
+                tree.for_leaves_in_bbox(b, |a, n| leaf(a, n, &mut f));
+            }
+        }
+        flow
+    }
+}
+
+struct SectorData<'w> {
+    verts: &'w [V3d],
+    tris: Vec<[u16; 3]>,
+    tree: Option<&'w CollTree>,
+}
+
+/// A world prepared for repeated collision queries: its [`WorldWalk`] and, per sector, the
+/// triangles and the collision tree (`RpCollisionWorldForAllIntersections` on it).
+pub struct CollisionWorld<'w> {
+    walk: WorldWalk<'w>,
+    sectors: Vec<SectorData<'w>>,
+}
+
+impl<'w> CollisionWorld<'w> {
+    /// Prepares `world`.
+    pub fn new(world: &'w World) -> CollisionWorld<'w> {
+        let walk = WorldWalk::new(world);
+        let sectors = walk
+            .sectors()
+            .iter()
+            .map(|s| SectorData {
+                verts: &s.vertices,
+                tris: sector_triangles(s),
+                tree: tree_of(&s.extension),
+            })
+            .collect();
+        CollisionWorld { walk, sectors }
+    }
+
+    /// The world's walking view.
+    pub fn walk(&self) -> &WorldWalk<'w> {
+        &self.walk
+    }
+
+    fn tris(&self, id: SectorId, brute_force_missing: bool) -> Option<Tris<'_>> {
+        let s = &self.sectors[id.index()];
+        if s.tree.is_none() && !brute_force_missing {
+            return None;
+        }
+        Some(Tris {
+            verts: s.verts,
+            tris: &s.tris,
+            tree: s.tree,
+        })
+    }
+
+    fn run<F>(&self, p: &Prim, clip: bool, brute: bool, cb: &mut F)
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        match p {
+            Prim::Line { start, delta } => {
+                let pad = line_pad(*start, *delta, &self.walk.bbox());
+                let mut far = T_MAX;
+                let mut it =
+                    self.walk
+                        .sectors_along_line_padded(*start, *start + *delta, T_MIN, T_MAX, pad);
+                while let Some(ls) = it.next() {
+                    let Some(t) = self.tris(ls.sector, brute) else {
+                        continue;
+                    };
+                    let flow = t.for_all(p, &mut far, clip, &mut |ct, d| cb(ls.sector, ct, d));
+                    if flow.is_break() {
+                        return;
+                    }
+                    if clip {
+                        it.set_far_clip(far);
+                    }
+                }
+            }
+            Prim::Sphere(s) => {
+                for id in self.walk.sectors_in_bbox(&sphere_cube(s)) {
+                    if let Some(t) = self.tris(id, brute) {
+                        let mut far = T_MAX;
+                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d)).is_break() {
+                            return;
+                        }
+                    }
+                }
+            }
+            Prim::Box(b) => {
+                for id in self.walk.sectors_in_bbox(b) {
+                    if let Some(t) = self.tris(id, brute) {
+                        let mut far = T_MAX;
+                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d)).is_break() {
+                            return;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// `RpCollisionWorldForAllIntersections`: every triangle of every sector **with
+    /// collision data** hit by the primitive (LINE, SPHERE, BOX, ATOMIC; POINT is an error,
+    /// R-CB-7). Lines visit sectors front to back and, within a sector, tree leaves front to
+    /// back (R-WT-4); line distances refer to the whole line (R-WT-2). `Break` stops.
+    pub fn for_all_intersections<F>(&self, p: &Intersection, mut cb: F) -> Result<()>
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let prim = triangle_prim("RpCollisionWorldForAllIntersections", p)?;
+        self.run(&prim, false, false, &mut cb);
+        Ok(())
+    }
+
+    /// As [`Self::for_all_intersections`], but sectors without collision data are tested
+    /// triangle by triangle instead of skipped (`WorldQueryOptions::brute_force_missing`).
+    pub fn for_all_intersections_brute_force_missing<F>(
+        &self,
+        p: &Intersection,
+        mut cb: F,
+    ) -> Result<()>
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let prim = triangle_prim("RpCollisionWorldForAllIntersections", p)?;
+        self.run(&prim, false, true, &mut cb);
+        Ok(())
+    }
+
+    /// `first_hit_along_line` (A5): the nearest front-facing triangle hit by the line, using
+    /// the front-to-back traversal with a far clip (sectors with collision data only).
+    pub fn first_hit(
+        &self,
+        line: &super::Line,
+    ) -> Result<Option<(SectorId, CollisionTriangle, f32)>> {
+        let prim = triangle_prim("first_hit_along_line", &Intersection::Line(*line))?;
+        let mut best: Option<(SectorId, CollisionTriangle, f32)> = None;
+        self.run(&prim, true, false, &mut |s, ct, d| {
+            if best.as_ref().is_none_or(|b| d < b.2) {
+                best = Some((s, *ct, d));
+            }
+            ControlFlow::Continue(())
+        });
+        Ok(best)
+    }
+}
+
+/// `RpCollisionWorldForAllIntersections` on a world (see
+/// [`CollisionWorld::for_all_intersections`]; prepare a [`CollisionWorld`] once for many
+/// queries).
+pub fn world_for_all_intersections<F>(world: &World, p: &Intersection, cb: F) -> Result<()>
+where
+    F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+{
+    CollisionWorld::new(world).for_all_intersections(p, cb)
+}
+
+/// `RpWorldForAllWorldSectorIntersections`: every sector whose box (`RpWorldSectorGetBBox`)
+/// meets the primitive, each once (R-WS-1/2): POINT inside or on the box; LINE front to back;
+/// SPHERE and ATOMIC by the bounding cube then the exact sphere–box test; BOX by overlap.
+/// Needs no collision data.
+pub fn world_for_all_world_sector_intersections<F>(
+    walk: &WorldWalk<'_>,
+    p: &Intersection,
+    mut cb: F,
+) -> Result<()>
+where
+    F: FnMut(SectorId) -> ControlFlow<()>,
+{
+    validate("RpWorldForAllWorldSectorIntersections", p)?;
+    let ids: Vec<SectorId> = match p {
+        Intersection::Point(q) => walk.sectors_containing_point(*q),
+        Intersection::Line(l) => walk.sectors_along_line(l.start, l.end).map(|x| x.sector).collect(),
+        Intersection::Sphere(s) => walk.sectors_in_sphere(s),
+        Intersection::Atomic(a) => walk.sectors_in_sphere(&a.sphere),
+        Intersection::Box(b) => walk.sectors_in_bbox(b),
+    };
+    for id in ids {
+        if cb(id).is_break() {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// An atomic placed in a world for [`world_for_all_atomic_intersections`]: its world
+/// bounding sphere (`RpAtomicGetWorldBoundingSphere`) and flags (`rpATOMICCOLLISIONTEST`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldAtomic {
+    /// World bounding sphere.
+    pub sphere: Sphere,
+    /// `RpAtomicGetFlags`.
+    pub flags: u32,
+}
+
+/// The world atomics of a clump, indexed like `clump.atomics`: frames are synchronised first
+/// (R-ATOM-2, A9), so the spheres are current. Atomics without geometry get flags 0.
+pub fn clump_world_atomics(clump: &mut Clump) -> Vec<WorldAtomic> {
+    clump.sync_dirty();
+    (0..clump.atomics.len())
+        .map(|i| match clump.atomic_world_bounding_sphere(i) {
+            Ok(sphere) => WorldAtomic {
+                sphere,
+                flags: clump.atomics[i].flags,
+            },
+            Err(_) => WorldAtomic {
+                sphere: Sphere::default(),
+                flags: 0,
+            },
+        })
+        .collect()
+}
+
+/// `RpWorldForAllAtomicIntersections`: atomics' **bounding spheres** against the primitive
+/// (all five types, R-ATOM-4). Candidates are the atomics with `rpATOMICCOLLISIONTEST`,
+/// tied (at entry, so no resync is needed: A9) to every sector whose box meets their
+/// sphere; each is reported at most once, with the first sector that reaches it (front to
+/// back for lines, R-ATOM-3). For ATOMIC the query atomic never reports itself. The callback
+/// gets (sector, index into `atomics`, distance per §3.2).
+pub fn world_for_all_atomic_intersections<F>(
+    walk: &WorldWalk<'_>,
+    atomics: &[WorldAtomic],
+    p: &Intersection,
+    mut cb: F,
+) -> Result<()>
+where
+    F: FnMut(SectorId, usize, f32) -> ControlFlow<()>,
+{
+    validate("RpWorldForAllAtomicIntersections", p)?;
+    let mut ties: Vec<Vec<usize>> = vec![Vec::new(); walk.sectors().len()];
+    for (i, a) in atomics.iter().enumerate() {
+        if a.flags & COLLISION_TEST != 0 && a.sphere.center.is_finite() && a.sphere.radius >= 0.0 {
+            for s in walk.sectors_in_sphere(&a.sphere) {
+                ties[s.index()].push(i);
+            }
+        }
+    }
+    let order: Vec<SectorId> = match p {
+        Intersection::Line(l) => walk.sectors_along_line(l.start, l.end).map(|x| x.sector).collect(),
+        Intersection::Point(q) => walk.sectors_in_sphere(&Sphere {
+            center: *q,
+            radius: 0.0,
+        }),
+        Intersection::Sphere(s) => walk.sectors_in_sphere(s),
+        Intersection::Atomic(a) => walk.sectors_in_sphere(&a.sphere),
+        Intersection::Box(b) => walk.sectors_in_bbox(b),
+    };
+    let ratio = |num: f32, den: f32| if den > 0.0 { num / den } else { 0.0 };
+    let mut seen = vec![false; atomics.len()];
+    for s in order {
+        for &i in &ties[s.index()] {
+            if std::mem::replace(&mut seen[i], true) {
+                continue;
+            }
+            let c = &atomics[i].sphere;
+            let hit = match p {
+                Intersection::Line(l) => line_sphere(l.start, l.delta(), c)
+                    .then(|| line_sphere_distance(l.start, l.delta(), c)),
+                Intersection::Point(q) => {
+                    let d = q.distance(c.center);
+                    (d <= c.radius).then(|| ratio(d, c.radius))
+                }
+                Intersection::Sphere(q) => sphere_sphere(q, c)
+                    .then(|| ratio(q.center.distance(c.center), q.radius + c.radius)),
+                Intersection::Atomic(a) => {
+                    if a.atomic == Some(i) {
+                        None
+                    } else {
+                        sphere_sphere(&a.sphere, c).then(|| {
+                            ratio(a.sphere.center.distance(c.center), a.sphere.radius + c.radius)
+                        })
+                    }
+                }
+                Intersection::Box(b) => sphere_bbox(c, b).then_some(0.0),
+            };
+            if let Some(d) = hit {
+                if cb(s, i, d).is_break() {
+                    return Ok(());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `RpCollisionGeometryForAllIntersections`: the geometry's morph-target-0 triangles against
+/// an **object-space** primitive (LINE, SPHERE, BOX, ATOMIC — the atomic's world sphere used
+/// untransformed, A7; POINT is an error). Uses the collision tree when present, otherwise
+/// tests every triangle in ascending index order (R-GEO-2/4); both give the same set.
+pub fn geometry_for_all_intersections<F>(g: &Geometry, p: &Intersection, mut cb: F) -> Result<()>
+where
+    F: FnMut(&CollisionTriangle, f32) -> ControlFlow<()>,
+{
+    let prim = triangle_prim("RpCollisionGeometryForAllIntersections", p)?;
+    let Some((verts, tris)) = geometry_triangles(g) else {
+        return Ok(());
+    };
+    let t = Tris {
+        verts,
+        tris: &tris,
+        tree: tree_of(&g.extension),
+    };
+    let mut far = T_MAX;
+    let _ = t.for_all(&prim, &mut far, false, &mut cb);
+    Ok(())
+}
+
+/// `RpAtomicForAllIntersections`: a **world-space** primitive (LINE, SPHERE, ATOMIC; POINT
+/// and BOX are errors) against the atomic's triangles, reported in **object space**
+/// (R-SPACE-3). The primitive goes through the inverse of `ltm`; a sphere's radius is scaled
+/// by |inverse.at| (uniform scale assumed, A8). With more than one morph target the
+/// triangles are interpolated `a + (b − a)·position` between the interpolator's start and
+/// end targets and all tested (R-AT-2); otherwise the tree is used if present (R-AT-3). The
+/// bounding sphere is not pre-tested (R-AT-5); skinning is ignored (R-AT-4).
+pub fn atomic_for_all_intersections<F>(
+    g: &Geometry,
+    ltm: &RwMatrix,
+    interpolator: &Interpolator,
+    p: &Intersection,
+    mut cb: F,
+) -> Result<()>
+where
+    F: FnMut(&CollisionTriangle, f32) -> ControlFlow<()>,
+{
+    const F: &str = "RpAtomicForAllIntersections";
+    if let Intersection::Box(_) = p {
+        return Err(CollisionError::Unsupported {
+            function: F,
+            kind: p.type_name(),
+        });
+    }
+    let prim = triangle_prim(F, p)?;
+    let inv = ltm
+        .invert()
+        .map_err(|e| invalid(F, format!("atomic LTM cannot be inverted: {e}")))?;
+    let prim = match prim {
+        Prim::Line { start, delta } => {
+            let s = inv.transform_point(start);
+            let e = inv.transform_point(start + delta);
+            Prim::Line {
+                start: s,
+                delta: e - s,
+            }
+        }
+        Prim::Sphere(s) => Prim::Sphere(Sphere {
+            center: inv.transform_point(s.center),
+            radius: s.radius * inv.at.length(),
+        }),
+        Prim::Box(_) => unreachable!("rejected above"),
+    };
+    let tris: Vec<[u16; 3]> = g.triangles.iter().map(|t| t.vertices).collect();
+    let mut far = T_MAX;
+    if g.morph_targets.len() > 1 {
+        let a = g.morph_targets.get(usize::from(interpolator.start_morph_target));
+        let b = g.morph_targets.get(usize::from(interpolator.end_morph_target));
+        let (Some(a), Some(b)) = (a, b) else {
+            return Err(invalid(F, "interpolator morph targets out of range"));
+        };
+        let f = interpolator.position;
+        let verts: Vec<V3d> = if std::ptr::eq(a, b) {
+            a.vertices.clone()
+        } else {
+            a.vertices
+                .iter()
+                .zip(&b.vertices)
+                .map(|(&x, &y)| x + (y - x) * f)
+                .collect()
+        };
+        let t = Tris {
+            verts: &verts,
+            tris: &tris,
+            tree: None,
+        };
+        let _ = t.for_all(&prim, &mut far, false, &mut cb);
+    } else if let Some(mt) = g.morph_targets.first() {
+        let t = Tris {
+            verts: &mt.vertices,
+            tris: &tris,
+            tree: tree_of(&g.extension),
+        };
+        let _ = t.for_all(&prim, &mut far, false, &mut cb);
+    }
+    Ok(())
+}
+
+/// [`atomic_for_all_intersections`] for atomic `i` of a clump (its geometry, frame LTM and
+/// interpolator).
+pub fn clump_atomic_for_all_intersections<F>(
+    clump: &mut Clump,
+    i: usize,
+    p: &Intersection,
+    cb: F,
+) -> Result<()>
+where
+    F: FnMut(&CollisionTriangle, f32) -> ControlFlow<()>,
+{
+    const F: &str = "RpAtomicForAllIntersections";
+    let a = clump
+        .atomics
+        .get(i)
+        .ok_or_else(|| invalid(F, format!("no atomic {i}")))?;
+    let frame = u32::try_from(a.frame).map_err(|_| invalid(F, "atomic without a frame"))?;
+    let interp = a.interpolator;
+    let ltm = clump
+        .frames
+        .get_ltm(FrameId(frame))
+        .map_err(|e| invalid(F, format!("atomic frame: {e}")))?;
+    let g = clump
+        .atomic_geometry(i)
+        .ok_or_else(|| invalid(F, format!("atomic {i} has no geometry")))?;
+    atomic_for_all_intersections(g, &ltm, &interp, p, cb)
+}

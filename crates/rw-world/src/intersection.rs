@@ -1,0 +1,219 @@
+//! RtIntersection (User Guide Volume II, ch. 27; spec ch27-29 §2.2, §3.4–3.6): exact tests of
+//! a line, a sphere or a box against one triangle, plus the small sphere and box tests the
+//! RpCollision queries build on.
+
+use rw_core::types::{BBox, Sphere, V3d};
+
+/// `RTINTSECEPSILON`: the determinant threshold of the line test (R-LT-1).
+pub const RTINTSECEPSILON: f32 = 1e-8;
+/// `RTINTSECEDGEEPS`: the relative edge tolerance of the line test (R-LT-2).
+pub const RTINTSECEDGEEPS: f32 = 1e-5;
+
+/// `RtIntersectionLineTriangle` (and `RtIntersectionLineTriangleMacro`): one-sided
+/// Möller–Trumbore exactly as R-LT-1..4.
+///
+/// The line is `start + t·delta`. A triangle is hit only from its front, i.e. when the line
+/// runs against the geometric normal `(v1−v0)×(v2−v0)`; two-sided tests are two calls
+/// (R-LT-5). Returns the parametric distance `t ∈ [−1e-5, 1+1e-5]`, or `None` (also for NaN
+/// input and degenerate triangles).
+#[inline]
+pub fn line_triangle(start: V3d, delta: V3d, v0: V3d, v1: V3d, v2: V3d) -> Option<f32> {
+    let e1 = v1 - v0;
+    let e2 = v2 - v0;
+    let p = delta.cross(e2);
+    let det = e1.dot(p);
+    if !(det > RTINTSECEPSILON) {
+        return None;
+    }
+    let lo = -det * RTINTSECEDGEEPS;
+    let hi = det - lo;
+    let t = start - v0;
+    let u = t.dot(p);
+    if !(u >= lo && u <= hi) {
+        return None;
+    }
+    let q = t.cross(e1);
+    let v = delta.dot(q);
+    if !(v >= lo && u + v <= hi) {
+        return None;
+    }
+    let tt = e2.dot(q);
+    if !(tt >= lo && tt <= hi) {
+        return None;
+    }
+    Some(tt / det)
+}
+
+/// The result of [`sphere_triangle`]: the triangle's unit normal and the signed distance of
+/// the sphere centre from its plane, `(c − v0)·n̂` (not divided by the radius, R-ST-3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereTriangleHit {
+    /// Unit normal `normalize((v1−v0)×(v2−v0))`.
+    pub normal: V3d,
+    /// `(c − v0)·n̂`: positive on the normal's side.
+    pub distance: f32,
+}
+
+/// `RtIntersectionSphereTriangle`: the two-sided test of R-ST-2, steps 1–8 in order.
+/// Tangency is accepted consistently (`|d| ≤ r`, R-ST-4). Degenerate triangles and NaN input
+/// are never hit.
+pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<SphereTriangleHit> {
+    let c = sphere.center;
+    let r = sphere.radius;
+    let vc = [v0 - c, v1 - c, v2 - c];
+    // 1. Axis fast reject.
+    for a in 0..3 {
+        if (vc[0][a] > r && vc[1][a] > r && vc[2][a] > r)
+            || (vc[0][a] < -r && vc[1][a] < -r && vc[2][a] < -r)
+        {
+            return None;
+        }
+    }
+    // 2. Degenerate triangle.
+    let n = (v1 - v0).cross(v2 - v0);
+    let len2 = n.length_squared();
+    if !(len2 > 0.0) {
+        return None;
+    }
+    let nh = n / len2.sqrt();
+    // 3. Plane distance.
+    let d = vc[0].dot(nh);
+    if !(d >= -r && d <= r) {
+        return None;
+    }
+    // 4. Outputs from here on.
+    let hit = SphereTriangleHit {
+        normal: nh,
+        distance: -d,
+    };
+    let r2 = r * r;
+    let l2 = [
+        vc[0].length_squared(),
+        vc[1].length_squared(),
+        vc[2].length_squared(),
+    ];
+    // 5. A vertex inside the sphere.
+    if l2.iter().any(|&x| x <= r2) {
+        return Some(hit);
+    }
+    // 6. Vertex-region separation from the nearest vertex.
+    let k = if l2[0] <= l2[1] && l2[0] <= l2[2] {
+        0
+    } else if l2[1] <= l2[2] {
+        1
+    } else {
+        2
+    };
+    let (j1, j2) = ((k + 1) % 3, (k + 2) % 3);
+    if vc[k].dot(vc[j1]) > l2[k] && vc[k].dot(vc[j2]) > l2[k] {
+        return None;
+    }
+    // 7. Edge separation.
+    for (a, b, third) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
+        let e = vc[b] - vc[a];
+        let ee = e.length_squared();
+        if ee <= 0.0 {
+            continue;
+        }
+        let w = vc[a] - e * (vc[a].dot(e) / ee);
+        let w2 = w.length_squared();
+        if w2 > r2 && w2 < w.dot(vc[third]) {
+            return None;
+        }
+    }
+    // 8.
+    Some(hit)
+}
+
+/// `RtIntersectionBBoxTriangle`: R-BT-1..3, two-sided and inclusive.
+pub fn bbox_triangle(b: &BBox, v0: V3d, v1: V3d, v2: V3d) -> bool {
+    let v = [v0, v1, v2];
+    // R-BT-1: a vertex inside, faces included.
+    if v.iter().any(|p| b.contains_point(*p)) {
+        return true;
+    }
+    // R-BT-2: all three outside one face plane.
+    for a in 0..3 {
+        if v.iter().all(|p| p[a] < b.inf[a]) || v.iter().all(|p| p[a] > b.sup[a]) {
+            return false;
+        }
+    }
+    // R-BT-3a: an edge crossing a face it spans, strictly inside the face rectangle.
+    for (p, q) in [(v0, v1), (v1, v2), (v2, v0)] {
+        for a in 0..3 {
+            let (o1, o2) = ((a + 1) % 3, (a + 2) % 3);
+            for f in [b.inf[a], b.sup[a]] {
+                let (dp, dq) = (p[a] - f, q[a] - f);
+                if (dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0) {
+                    let t = dp / (dp - dq);
+                    let x = p + (q - p) * t;
+                    if x[o1] > b.inf[o1]
+                        && x[o1] < b.sup[o1]
+                        && x[o2] > b.inf[o2]
+                        && x[o2] < b.sup[o2]
+                    {
+                        return true;
+                    }
+                }
+            }
+        }
+    }
+    // R-BT-3b: the box diagonal in the normal's octant crosses the triangle's interior.
+    let n = (v1 - v0).cross(v2 - v0);
+    let pick = |a: usize, pos: bool| if pos { b.sup[a] } else { b.inf[a] };
+    let c1 = V3d::new(pick(0, n.x >= 0.0), pick(1, n.y >= 0.0), pick(2, n.z >= 0.0));
+    let c0 = V3d::new(pick(0, n.x < 0.0), pick(1, n.y < 0.0), pick(2, n.z < 0.0));
+    let d0 = n.dot(c0 - v0);
+    let d1 = n.dot(c1 - v0);
+    if !((d0 < 0.0 && d1 > 0.0) || (d0 > 0.0 && d1 < 0.0)) {
+        return false;
+    }
+    let x = c0 + (c1 - c0) * (d0 / (d0 - d1));
+    // Strictly inside: x on the inner side of all three edges.
+    let s0 = (v1 - v0).cross(x - v0).dot(n);
+    let s1 = (v2 - v1).cross(x - v1).dot(n);
+    let s2 = (v0 - v2).cross(x - v2).dot(n);
+    s0 > 0.0 && s1 > 0.0 && s2 > 0.0
+}
+
+/// Whether the segment `start + t·delta`, `t ∈ [0, 1]`, meets the sphere (inclusive).
+pub fn line_sphere(start: V3d, delta: V3d, s: &Sphere) -> bool {
+    let dd = delta.length_squared();
+    let t = if dd > 0.0 {
+        ((s.center - start).dot(delta) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let q = start + delta * t;
+    q.distance_squared(s.center) <= s.radius * s.radius
+}
+
+/// The RpWorldForAllAtomicIntersections LINE distance: the sphere centre projected onto
+/// the line, `((C − S)·D)/|D|²` (§3.2; may be < 0 or > 1).
+pub fn line_sphere_distance(start: V3d, delta: V3d, s: &Sphere) -> f32 {
+    (s.center - start).dot(delta) / delta.length_squared()
+}
+
+/// Whether two spheres meet (inclusive: touching counts).
+pub fn sphere_sphere(a: &Sphere, b: &Sphere) -> bool {
+    let r = a.radius + b.radius;
+    a.center.distance_squared(b.center) <= r * r
+}
+
+/// Whether a sphere meets a box (closest-point distance ≤ radius).
+pub fn sphere_bbox(s: &Sphere, b: &BBox) -> bool {
+    rw_core::world_walk::sphere_meets_bbox(s, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// R-LT-3: NaN input is never a hit.
+    #[test]
+    fn nan_line_is_no_hit() {
+        let n = V3d::splat(f32::NAN);
+        assert!(line_triangle(n, V3d::Z, V3d::ZERO, V3d::X, V3d::Y).is_none());
+        assert!(line_triangle(V3d::Z, n, V3d::ZERO, V3d::X, V3d::Y).is_none());
+    }
+}

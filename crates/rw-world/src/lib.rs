@@ -1,0 +1,17 @@
+//! # rw-world — RenderWare Graphics world management (User Guide Volume II, Part E)
+//!
+//! * [`intersection`] — RtIntersection: line, sphere and box tests against one triangle.
+//! * [`collision`] — RpCollision: collision trees for world sectors and geometries (plugin
+//!   0x11D, both stream layouts), and the world, world-sector, atomic, geometry and atomic
+//!   triangle queries with RenderWare's callback contract.
+//! * [`pick`] — RtPick: camera pixel rays and atomic picking.
+//! * [`simple_bsp`] — a small median-split world builder for tests and benchmarks (not
+//!   RtWorldImport).
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod collision;
+pub mod intersection;
+pub mod pick;
+pub mod simple_bsp;
