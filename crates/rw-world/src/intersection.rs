@@ -125,7 +125,9 @@ pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<Sph
     Some(hit)
 }
 
-/// `RtIntersectionBBoxTriangle`: R-BT-1..3, two-sided and inclusive.
+/// `RtIntersectionBBoxTriangle`: R-BT-1..3, two-sided and inclusive. The diagonal test of
+/// R-BT-3 accepts a crossing point on the triangle's boundary (the spec says strict; T16
+/// needs it inclusive, docs/DECISIONS.md).
 pub fn bbox_triangle(b: &BBox, v0: V3d, v1: V3d, v2: V3d) -> bool {
     let v = [v0, v1, v2];
     // R-BT-1: a vertex inside, faces included.
@@ -161,7 +163,11 @@ pub fn bbox_triangle(b: &BBox, v0: V3d, v1: V3d, v2: V3d) -> bool {
     // R-BT-3b: the box diagonal in the normal's octant crosses the triangle's interior.
     let n = (v1 - v0).cross(v2 - v0);
     let pick = |a: usize, pos: bool| if pos { b.sup[a] } else { b.inf[a] };
-    let c1 = V3d::new(pick(0, n.x >= 0.0), pick(1, n.y >= 0.0), pick(2, n.z >= 0.0));
+    let c1 = V3d::new(
+        pick(0, n.x >= 0.0),
+        pick(1, n.y >= 0.0),
+        pick(2, n.z >= 0.0),
+    );
     let c0 = V3d::new(pick(0, n.x < 0.0), pick(1, n.y < 0.0), pick(2, n.z < 0.0));
     let d0 = n.dot(c0 - v0);
     let d1 = n.dot(c1 - v0);
@@ -169,11 +175,12 @@ pub fn bbox_triangle(b: &BBox, v0: V3d, v1: V3d, v2: V3d) -> bool {
         return false;
     }
     let x = c0 + (c1 - c0) * (d0 / (d0 - d1));
-    // Strictly inside: x on the inner side of all three edges.
+    // Inside or on an edge (inclusive: see docs/DECISIONS.md — a box centred on the shared
+    // edge of two coplanar triangles must report both, test T16).
     let s0 = (v1 - v0).cross(x - v0).dot(n);
     let s1 = (v2 - v1).cross(x - v1).dot(n);
     let s2 = (v0 - v2).cross(x - v2).dot(n);
-    s0 > 0.0 && s1 > 0.0 && s2 > 0.0
+    s0 >= 0.0 && s1 >= 0.0 && s2 >= 0.0
 }
 
 /// Whether the segment `start + t·delta`, `t ∈ [0, 1]`, meets the sphere (inclusive).

@@ -1,5 +1,6 @@
 //! A small world builder for tests, benchmarks and the CLI: triangles in, an RpWorld out,
-//! split at the median triangle centre on the longest axis until each sector holds at most
+//! split halfway between the two halves' nearest centres at the median on the longest
+//! centre axis, until each sector holds at most
 //! `max_triangles`. It is **not** RtWorldImport (`rw_world::worldimport` is): no conditioning,
 //! no splitting of triangles, no normals, UVs or materials beyond one slot — only what the
 //! collision queries need, with plane values that follow the stream rules (leftValue = the
@@ -55,7 +56,7 @@ pub fn build_world(triangles: &[Triangle], max_triangles: usize, user_bbox: Opti
     w.num_world_sectors = ns;
     w.num_plane_sectors = np;
     w.root_is_world_sector = i32::from(matches!(w.root, Sector::Atomic(_)));
-    w.materials.materials.push(rw_core::material::Material::new(
+    w.materials.push(rw_core::material::Material::new(
         rw_core::stream::LibraryId::DEFAULT,
     ));
     w
@@ -82,10 +83,27 @@ fn split(tris: &mut [Triangle], cell: BBox, max: usize, depth: usize) -> Sector 
     };
     let mid = tris.len() / 2;
     tris.select_nth_unstable_by(mid, |a, b| centre(a)[axis].total_cmp(&centre(b)[axis]));
-    let value = centre(&tris[mid])[axis];
     let (l, r) = tris.split_at_mut(mid);
-    let lmax = l.iter().flatten().map(|v| v[axis]).fold(f32::NEG_INFINITY, f32::max);
-    let rmin = r.iter().flatten().map(|v| v[axis]).fold(f32::INFINITY, f32::min);
+    // The plane halfway between the two sides' nearest centres.
+    let lc_max = l
+        .iter()
+        .map(|t| centre(t)[axis])
+        .fold(f32::NEG_INFINITY, f32::max);
+    let rc_min = r
+        .iter()
+        .map(|t| centre(t)[axis])
+        .fold(f32::INFINITY, f32::min);
+    let value = 0.5 * (lc_max + rc_min);
+    let lmax = l
+        .iter()
+        .flatten()
+        .map(|v| v[axis])
+        .fold(f32::NEG_INFINITY, f32::max);
+    let rmin = r
+        .iter()
+        .flatten()
+        .map(|v| v[axis])
+        .fold(f32::INFINITY, f32::min);
     let left_value = lmax.max(value).min(cell.sup[axis]);
     let right_value = rmin.min(value).max(cell.inf[axis]);
     let (mut lc, mut rc) = (cell, cell);

@@ -138,7 +138,10 @@ pub type Result<T> = std::result::Result<T, CollisionError>;
 /// morph targets.
 pub fn geometry_triangles(g: &Geometry) -> Option<(&[V3d], Vec<[u16; 3]>)> {
     let mt = g.morph_targets.first()?;
-    Some((&mt.vertices, g.triangles.iter().map(|t| t.vertices).collect()))
+    Some((
+        &mt.vertices,
+        g.triangles.iter().map(|t| t.vertices).collect(),
+    ))
 }
 
 /// The triangles of a world sector as vertex index triples (stream order).

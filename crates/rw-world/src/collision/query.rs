@@ -13,12 +13,12 @@ use rw_core::world_walk::{SectorId, WorldWalk};
 
 use super::tree::CollTree;
 use super::{
-    geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle,
-    Intersection, Result,
+    geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
+    Result,
 };
 use crate::intersection::{
-    bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox,
-    sphere_sphere, sphere_triangle,
+    bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox, sphere_sphere,
+    sphere_triangle,
 };
 
 /// Line hits are accepted for `t ∈ [−1e-5, 1 + 1e-5]` (R-LT-4).
@@ -299,7 +299,9 @@ impl<'w> CollisionWorld<'w> {
                 for id in self.walk.sectors_in_bbox(&sphere_cube(s)) {
                     if let Some(t) = self.tris(id, brute) {
                         let mut far = T_MAX;
-                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d)).is_break() {
+                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d))
+                            .is_break()
+                        {
                             return;
                         }
                     }
@@ -309,7 +311,9 @@ impl<'w> CollisionWorld<'w> {
                 for id in self.walk.sectors_in_bbox(b) {
                     if let Some(t) = self.tris(id, brute) {
                         let mut far = T_MAX;
-                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d)).is_break() {
+                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d))
+                            .is_break()
+                        {
                             return;
                         }
                     }
@@ -389,7 +393,10 @@ where
     validate("RpWorldForAllWorldSectorIntersections", p)?;
     let ids: Vec<SectorId> = match p {
         Intersection::Point(q) => walk.sectors_containing_point(*q),
-        Intersection::Line(l) => walk.sectors_along_line(l.start, l.end).map(|x| x.sector).collect(),
+        Intersection::Line(l) => walk
+            .sectors_along_line(l.start, l.end)
+            .map(|x| x.sector)
+            .collect(),
         Intersection::Sphere(s) => walk.sectors_in_sphere(s),
         Intersection::Atomic(a) => walk.sectors_in_sphere(&a.sphere),
         Intersection::Box(b) => walk.sectors_in_bbox(b),
@@ -455,7 +462,10 @@ where
         }
     }
     let order: Vec<SectorId> = match p {
-        Intersection::Line(l) => walk.sectors_along_line(l.start, l.end).map(|x| x.sector).collect(),
+        Intersection::Line(l) => walk
+            .sectors_along_line(l.start, l.end)
+            .map(|x| x.sector)
+            .collect(),
         Intersection::Point(q) => walk.sectors_in_sphere(&Sphere {
             center: *q,
             radius: 0.0,
@@ -486,7 +496,10 @@ where
                         None
                     } else {
                         sphere_sphere(&a.sphere, c).then(|| {
-                            ratio(a.sphere.center.distance(c.center), a.sphere.radius + c.radius)
+                            ratio(
+                                a.sphere.center.distance(c.center),
+                                a.sphere.radius + c.radius,
+                            )
                         })
                     }
                 }
@@ -570,8 +583,12 @@ where
     let tris: Vec<[u16; 3]> = g.triangles.iter().map(|t| t.vertices).collect();
     let mut far = T_MAX;
     if g.morph_targets.len() > 1 {
-        let a = g.morph_targets.get(usize::from(interpolator.start_morph_target));
-        let b = g.morph_targets.get(usize::from(interpolator.end_morph_target));
+        let a = g
+            .morph_targets
+            .get(usize::from(interpolator.start_morph_target));
+        let b = g
+            .morph_targets
+            .get(usize::from(interpolator.end_morph_target));
         let (Some(a), Some(b)) = (a, b) else {
             return Err(invalid(F, "interpolator morph targets out of range"));
         };

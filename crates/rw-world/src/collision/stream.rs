@@ -25,7 +25,9 @@ use rw_core::types::{BBox, V3d};
 use rw_core::world::WorldSector;
 use rw_core::Engine;
 
-use super::tree::{self, CollSector, CollSplit, CollTree, CONTENTS_MAXCOUNT, CONTENTS_SPLIT, USEMAP};
+use super::tree::{
+    self, CollSector, CollSplit, CollTree, CONTENTS_MAXCOUNT, CONTENTS_SPLIT, USEMAP,
+};
 use super::{geometry_triangles, sector_triangles, COLLISION_PLUGIN_ID};
 
 /// `rwID_COLLTREE`.
@@ -110,7 +112,10 @@ impl Owner for WorldSector {
 fn read_current(r: &mut Reader<'_>, version: u32) -> Result<CollisionData> {
     let ct = r.chunk()?;
     if ct.type_id != COLLTREE_CHUNK {
-        return Err(r.invalid(format!("chunk 0x{:X} where COLLTREE (0x2C) was expected", ct.type_id)));
+        return Err(r.invalid(format!(
+            "chunk 0x{:X} where COLLTREE (0x2C) was expected",
+            ct.type_id
+        )));
     }
     let mut cr = ct.reader();
     let st = cr.chunk()?;
@@ -124,7 +129,9 @@ fn read_current(r: &mut Reader<'_>, version: u32) -> Result<CollisionData> {
     let num_entries = s.u32()?;
     let num_splits = s.u32()?;
     if num_entries > u32::from(u16::MAX) || num_splits > u32::from(u16::MAX) {
-        return Err(s.invalid(format!("{num_entries} entries, {num_splits} splits (at most 65535)")));
+        return Err(s.invalid(format!(
+            "{num_entries} entries, {num_splits} splits (at most 65535)"
+        )));
     }
     let ns = s.check_count("collision splits", i64::from(num_splits), 16)?;
     let mut splits = Vec::with_capacity(ns);
@@ -181,7 +188,9 @@ fn read_legacy<O: Owner>(
     let at = r.offset();
     let num_triangles = r.u32()?;
     if num_leaves == 0 || num_leaves > 0x1_0000 || num_triangles > u32::from(u16::MAX) {
-        return Err(r.invalid(format!("legacy tree of {num_leaves} leaves, {num_triangles} triangles")));
+        return Err(r.invalid(format!(
+            "legacy tree of {num_leaves} leaves, {num_triangles} triangles"
+        )));
     }
     let num_splits = (num_leaves - 1) as usize;
     r.check_count("legacy splits", num_splits as i64, 16)?;
@@ -189,7 +198,11 @@ fn read_legacy<O: Owner>(
     for _ in 0..num_splits {
         raw.push((r.u32()?, r.u32()?, r.f32()?, r.f32()?));
     }
-    let nl = if num_splits == 0 { 1 } else { num_leaves as usize };
+    let nl = if num_splits == 0 {
+        1
+    } else {
+        num_leaves as usize
+    };
     r.check_count("legacy leaves", nl as i64, 4)?;
     let mut leaves = Vec::with_capacity(nl);
     for _ in 0..nl {
@@ -213,9 +226,9 @@ fn read_legacy<O: Owner>(
             let (contents, index) = if kind == LEGACY_SPLIT {
                 (CONTENTS_SPLIT, index)
             } else {
-                let &(first, count) = leaves
-                    .get(usize::from(index))
-                    .ok_or_else(|| Error::invalid(at, format!("legacy leaf {index} out of range")))?;
+                let &(first, count) = leaves.get(usize::from(index)).ok_or_else(|| {
+                    Error::invalid(at, format!("legacy leaf {index} out of range"))
+                })?;
                 if count > u16::from(CONTENTS_MAXCOUNT) {
                     too_big = true;
                 }
@@ -240,11 +253,15 @@ fn read_legacy<O: Owner>(
         map: Some(map),
     };
     if too_big {
-        ctx.diag(at, "legacy collision leaf over 239 triangles: tree rebuilt from the triangles");
+        ctx.diag(
+            at,
+            "legacy collision leaf over 239 triangles: tree rebuilt from the triangles",
+        );
         let (v, t) = owner
             .triangles()
             .ok_or_else(|| Error::invalid(at, "cannot rebuild the legacy collision tree"))?;
-        tree = tree::build(&v, &t).ok_or_else(|| Error::invalid(at, "cannot rebuild the legacy collision tree"))?;
+        tree = tree::build(&v, &t)
+            .ok_or_else(|| Error::invalid(at, "cannot rebuild the legacy collision tree"))?;
     }
     Ok(CollisionData {
         tree,
@@ -255,7 +272,11 @@ fn read_legacy<O: Owner>(
     })
 }
 
-fn read_any<O: Owner>(r: &mut Reader<'_>, owner: &O, ctx: &mut ReadCtx<'_>) -> Result<Box<dyn PluginData>> {
+fn read_any<O: Owner>(
+    r: &mut Reader<'_>,
+    owner: &O,
+    ctx: &mut ReadCtx<'_>,
+) -> Result<Box<dyn PluginData>> {
     let first = r.u32()?;
     let data = if first >= FIRST_COLLTREE_VERSION {
         read_current(r, first)?
@@ -269,7 +290,9 @@ fn read_any<O: Owner>(r: &mut Reader<'_>, owner: &O, ctx: &mut ReadCtx<'_>) -> R
             data.tree.num_entries
         )));
     }
-    data.tree.validate().map_err(|m| r.invalid(format!("invalid collision tree: {m}")))?;
+    data.tree
+        .validate()
+        .map_err(|m| r.invalid(format!("invalid collision tree: {m}")))?;
     Ok(Box::new(data))
 }
 
@@ -294,7 +317,12 @@ fn write_data(d: &CollisionData, w: &mut Writer) {
     if t.flags & USEMAP != 0 {
         let n = usize::from(t.num_entries);
         for i in 0..n {
-            w.u16(t.map.as_ref().and_then(|m| m.get(i).copied()).unwrap_or(i as u16));
+            w.u16(
+                t.map
+                    .as_ref()
+                    .and_then(|m| m.get(i).copied())
+                    .unwrap_or(i as u16),
+            );
         }
     }
     w.end(st);
@@ -306,7 +334,12 @@ fn write_data(d: &CollisionData, w: &mut Writer) {
 pub struct GeometryCollisionCodec;
 
 impl StreamCodec<Geometry> for GeometryCollisionCodec {
-    fn read(&self, r: &mut Reader<'_>, owner: &Geometry, ctx: &mut ReadCtx<'_>) -> Result<Box<dyn PluginData>> {
+    fn read(
+        &self,
+        r: &mut Reader<'_>,
+        owner: &Geometry,
+        ctx: &mut ReadCtx<'_>,
+    ) -> Result<Box<dyn PluginData>> {
         read_any(r, owner, ctx)
     }
     fn write(&self, data: &dyn PluginData, _owner: &Geometry, w: &mut Writer) -> Result<bool> {
@@ -319,7 +352,12 @@ impl StreamCodec<Geometry> for GeometryCollisionCodec {
 pub struct SectorCollisionCodec;
 
 impl StreamCodec<WorldSector> for SectorCollisionCodec {
-    fn read(&self, r: &mut Reader<'_>, owner: &WorldSector, ctx: &mut ReadCtx<'_>) -> Result<Box<dyn PluginData>> {
+    fn read(
+        &self,
+        r: &mut Reader<'_>,
+        owner: &WorldSector,
+        ctx: &mut ReadCtx<'_>,
+    ) -> Result<Box<dyn PluginData>> {
         read_any(r, owner, ctx)
     }
     fn write(&self, data: &dyn PluginData, _owner: &WorldSector, w: &mut Writer) -> Result<bool> {
@@ -332,7 +370,9 @@ impl StreamCodec<WorldSector> for SectorCollisionCodec {
 /// (0x11D) with their stream codecs. Before `Engine::start`; attaching twice is an error.
 pub fn attach(engine: &mut Engine) -> Result<()> {
     let e = engine.plugins_mut()?;
-    if e.geometry.is_registered(COLLISION_PLUGIN_ID) || e.world_sector.is_registered(COLLISION_PLUGIN_ID) {
+    if e.geometry.is_registered(COLLISION_PLUGIN_ID)
+        || e.world_sector.is_registered(COLLISION_PLUGIN_ID)
+    {
         return Err(Error::usage("RpCollisionPluginAttach: already attached"));
     }
     e.geometry.register(COLLISION_PLUGIN_ID)?;

@@ -146,7 +146,10 @@ impl CollTree {
                 } else if c.contents > CONTENTS_MAXCOUNT {
                     return Err(format!("leaf contents {:#x}", c.contents));
                 } else {
-                    let (a, b) = (usize::from(c.index), usize::from(c.index) + usize::from(c.contents));
+                    let (a, b) = (
+                        usize::from(c.index),
+                        usize::from(c.index) + usize::from(c.contents),
+                    );
                     if b > n {
                         return Err(format!("leaf [{a}, {b}) beyond {n} entries"));
                     }
@@ -360,7 +363,10 @@ fn build_split(items: &mut [Item], first: usize, splits: &mut Vec<CollSplit>, de
     let mid = items.len() / 2;
     items.select_nth_unstable_by(mid, |a, b| a.centre[axis].total_cmp(&b.centre[axis]));
     let (l, r) = items.split_at_mut(mid);
-    let lv = l.iter().map(|i| i.hi[axis]).fold(f32::NEG_INFINITY, f32::max);
+    let lv = l
+        .iter()
+        .map(|i| i.hi[axis])
+        .fold(f32::NEG_INFINITY, f32::max);
     let rv = r.iter().map(|i| i.lo[axis]).fold(f32::INFINITY, f32::min);
     let kind = (axis as u8) << 2;
     let mut make = |part: &mut [Item], start: usize, value: f32, neg: bool| {
