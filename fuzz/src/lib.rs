@@ -67,6 +67,14 @@ pub fn as_target_input(target: Target, data: &[u8]) -> Vec<u8> {
     v
 }
 
+/// The engine the targets read with: the core plus the plugins with typed codecs that live
+/// outside rw-core (RpCollision, chunk 0x11D on geometries and world sectors).
+pub fn engine() -> Engine {
+    let mut e = Engine::default();
+    rw_world::collision::attach(&mut e).expect("a fresh engine accepts RpCollision");
+    e
+}
+
 /// What one input gave.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -82,7 +90,7 @@ pub enum Outcome {
 /// again. Panics (the fuzzer's signal) when the written output does not read back or a second
 /// write differs from the first.
 pub fn run(target: Target, data: &[u8]) -> Outcome {
-    let engine = Engine::default();
+    let engine = engine();
     let input = as_target_input(target, data);
     let Ok(read) = RwFile::read(&input, &engine) else {
         return Outcome::Rejected;

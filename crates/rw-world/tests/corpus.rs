@@ -346,3 +346,68 @@ fn corpus_picking_clump_picks_as_brute_force() {
     }
     assert!(picked > 10, "only {picked} triangle picks");
 }
+
+/// Hostile input: 3,000 random mutations of the bytes inside real 0x11D chunks (collis2's
+/// world, spinnerc.dff) never panic or hang; whatever reads writes back, and queries on it
+/// never panic.
+#[test]
+fn corpus_collision_chunk_mutations_never_panic() {
+    let e = engine();
+    for rel in [
+        "rwsdk37/examples/collis2/models/world.bsp",
+        "rwsdk37/examples/collis3/models/spinnerc.dff",
+    ] {
+        let Some(root) = rw_corpus::root() else {
+            return;
+        };
+        let bytes = rw_corpus::read(&root, rel);
+        let starts: Vec<usize> = bytes
+            .windows(4)
+            .enumerate()
+            .filter(|(_, w)| *w == 0x11Du32.to_le_bytes())
+            .map(|(i, _)| i)
+            .collect();
+        assert!(!starts.is_empty());
+        let mut rng = Rng(0xBAD);
+        for _ in 0..1500 {
+            let mut b = bytes.clone();
+            let at = starts[(rng.next() % starts.len() as u64) as usize];
+            let size = u32::from_le_bytes(b[at + 4..at + 8].try_into().unwrap()) as usize;
+            for _ in 0..1 + rng.next() % 4 {
+                let k = at + 12 + (rng.next() as usize) % size.max(1);
+                if k < b.len() {
+                    b[k] = match rng.next() % 3 {
+                        0 => rng.next() as u8,
+                        1 => 0xFF,
+                        _ => 0,
+                    };
+                }
+            }
+            let Ok(read) = RwFile::read(&b, &e) else {
+                continue;
+            };
+            let out = read.file.to_bytes(&e).expect("what reads, writes");
+            assert!(RwFile::read(&out, &e).is_ok());
+            if let Some(w) = read.file.world() {
+                let cw = CollisionWorld::new(w);
+                let bb = w.bounding_box();
+                for k in 0..3 {
+                    let q = query_in(&mut rng, &bb, k);
+                    let _ = cw.for_all_intersections(&q, |_, _, _| ControlFlow::Continue(()));
+                }
+            }
+            if let Some(c) = read.file.clump() {
+                for g in c.geometries() {
+                    if let Some(bb) = BBox::calculate(&g.morph_targets[0].vertices) {
+                        for k in 0..3 {
+                            let q = query_in(&mut rng, &bb, k);
+                            let _ = geometry_for_all_intersections(g, &q, |_, _| {
+                                ControlFlow::Continue(())
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

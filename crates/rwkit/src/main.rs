@@ -8,9 +8,11 @@ use clap::{Parser, Subcommand};
 
 mod anim;
 mod check;
+mod collide;
 mod convert;
 mod export;
 mod info;
+mod pick;
 mod pose;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
@@ -65,6 +67,51 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Collision query (RpCollision): every triangle a line, sphere or box hits, with its
+    /// sector (world) or atomic (clump), triangle index, distance, normal and vertices.
+    Collide {
+        /// The world (`.bsp`) or clump (`.dff`).
+        file: PathBuf,
+        /// A line `X,Y,Z:X,Y,Z`.
+        #[arg(long, allow_hyphen_values = true)]
+        line: Option<String>,
+        /// A sphere `X,Y,Z,R`.
+        #[arg(long, allow_hyphen_values = true)]
+        sphere: Option<String>,
+        /// A box `X,Y,Z:X,Y,Z` (two opposite corners).
+        #[arg(long = "box", allow_hyphen_values = true)]
+        bbox: Option<String>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Picking (RtPick): the ray through a pixel and the atomic it picks, by bounding
+    /// sphere and by triangles (or, for a world, the nearest triangle).
+    Pick {
+        /// The clump (`.dff`) or world (`.bsp`).
+        file: PathBuf,
+        /// The camera `EYE:TARGET`, each `X,Y,Z`.
+        #[arg(long, allow_hyphen_values = true)]
+        camera: String,
+        /// Horizontal field of view in degrees.
+        #[arg(long, default_value_t = 60.0)]
+        fov: f32,
+        /// Raster size `WxH`.
+        #[arg(long)]
+        size: String,
+        /// The pixel `X,Y` ((0,0) = top-left).
+        #[arg(long, allow_hyphen_values = true)]
+        pixel: String,
+        /// Near clip plane.
+        #[arg(long, default_value_t = 0.1)]
+        near: f32,
+        /// Far clip plane.
+        #[arg(long, default_value_t = 10000.0)]
+        far: f32,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -90,6 +137,40 @@ fn main() -> ExitCode {
             time,
             json,
         } => pose::run(&clump, &anim, time, json),
+        Command::Collide {
+            file,
+            line,
+            sphere,
+            bbox,
+            json,
+        } => collide::run(
+            &file,
+            line.as_deref(),
+            sphere.as_deref(),
+            bbox.as_deref(),
+            json,
+        ),
+        Command::Pick {
+            file,
+            camera,
+            fov,
+            size,
+            pixel,
+            near,
+            far,
+            json,
+        } => pick::run(
+            &file,
+            &pick::CameraArgs {
+                camera: &camera,
+                fov,
+                size: &size,
+                pixel: &pixel,
+                near,
+                far,
+            },
+            json,
+        ),
         Command::Convert {
             input,
             output,
