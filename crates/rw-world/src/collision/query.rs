@@ -11,7 +11,7 @@ use rw_core::types::{BBox, RwMatrix, Sphere, V3d};
 use rw_core::world::World;
 use rw_core::world_walk::{SectorId, WorldWalk};
 
-use super::tree::CollTree;
+use super::tree::{CollTree, SplitBounds};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
     Result,
@@ -138,6 +138,8 @@ struct Tris<'a> {
     verts: &'a [V3d],
     tris: &'a [[u16; 3]],
     tree: Option<&'a CollTree>,
+    /// Tight child boxes of the tree's splits (prepared queries only).
+    bounds: Option<&'a [[BBox; 2]]>,
 }
 
 impl Tris<'_> {
@@ -207,18 +209,30 @@ impl Tris<'_> {
             }
             true
         };
-        match p {
-            Prim::Line { start, delta } => {
+        match (p, self.bounds) {
+            (Prim::Line { start, delta }, None) => {
                 let pad = line_pad(*start, *delta, &tree.bbox);
                 tree.for_leaves_on_line(*start, *delta, T_MIN, far, pad, &mut leaf);
             }
-            Prim::Sphere(s) => {
+            (Prim::Line { start, delta }, Some(bb)) => {
+                let pad = line_pad(*start, *delta, &tree.bbox);
+                tree.for_leaves_on_line_bounded(bb, *start, *delta, T_MIN, far, pad, &mut leaf);
+            }
+            (Prim::Sphere(s), None) => {
                 let mut f = *far;
                 tree.for_leaves_in_bbox(&sphere_cube(s), |a, n| leaf(a, n, &mut f));
             }
-            Prim::Box(b) => {
+            (Prim::Sphere(s), Some(bb)) => {
+                let mut f = *far;
+                tree.for_leaves_in_bbox_bounded(bb, &sphere_cube(s), |a, n| leaf(a, n, &mut f));
+            }
+            (Prim::Box(b), None) => {
                 let mut f = *far;
                 tree.for_leaves_in_bbox(b, |a, n| leaf(a, n, &mut f));
+            }
+            (Prim::Box(b), Some(bb)) => {
+                let mut f = *far;
+                tree.for_leaves_in_bbox_bounded(bb, b, |a, n| leaf(a, n, &mut f));
             }
         }
         flow
@@ -229,10 +243,13 @@ struct SectorData<'w> {
     verts: &'w [V3d],
     tris: Vec<[u16; 3]>,
     tree: Option<&'w CollTree>,
+    bounds: Option<SplitBounds>,
 }
 
 /// A world prepared for repeated collision queries: its [`WorldWalk`] and, per sector, the
-/// triangles and the collision tree (`RpCollisionWorldForAllIntersections` on it).
+/// triangles, the collision tree and the tree's tight child boxes
+/// ([`super::tree::SplitBounds`], computed once here; not streamed)
+/// (`RpCollisionWorldForAllIntersections` on it).
 pub struct CollisionWorld<'w> {
     walk: WorldWalk<'w>,
     sectors: Vec<SectorData<'w>>,
@@ -245,10 +262,16 @@ impl<'w> CollisionWorld<'w> {
         let sectors = walk
             .sectors()
             .iter()
-            .map(|s| SectorData {
-                verts: &s.vertices,
-                tris: sector_triangles(s),
-                tree: tree_of(&s.extension),
+            .map(|s| {
+                let tris = sector_triangles(s);
+                let tree = tree_of(&s.extension);
+                let bounds = tree.map(|t| t.split_bounds(&s.vertices, &tris));
+                SectorData {
+                    verts: &s.vertices,
+                    tris,
+                    tree,
+                    bounds,
+                }
             })
             .collect();
         CollisionWorld { walk, sectors }
@@ -268,6 +291,7 @@ impl<'w> CollisionWorld<'w> {
             verts: s.verts,
             tris: &s.tris,
             tree: s.tree,
+            bounds: s.bounds.as_deref(),
         })
     }
 
@@ -531,6 +555,7 @@ where
         verts,
         tris: &tris,
         tree: tree_of(&g.extension),
+        bounds: None,
     };
     let mut far = T_MAX;
     let _ = t.for_all(&prim, &mut far, false, &mut cb);
@@ -606,6 +631,7 @@ where
             verts: &verts,
             tris: &tris,
             tree: None,
+            bounds: None,
         };
         let _ = t.for_all(&prim, &mut far, false, &mut cb);
     } else if let Some(mt) = g.morph_targets.first() {
@@ -613,6 +639,7 @@ where
             verts: &mt.vertices,
             tris: &tris,
             tree: tree_of(&g.extension),
+            bounds: None,
         };
         let _ = t.for_all(&prim, &mut far, false, &mut cb);
     }

@@ -389,3 +389,198 @@ fn build_split(items: &mut [Item], first: usize, splits: &mut Vec<CollSplit>, de
     splits[me] = CollSplit { left, right };
     me as u16
 }
+
+/// Tight boxes of both children of every split (not streamed): what a prepared query
+/// ([`super::CollisionWorld`]) walks instead of the one-value-per-child planes of the stream
+/// format, so that it culls on every axis. Same answers: every triangle lies in its leaf's
+/// tight box, which lies in every ancestor's.
+pub type SplitBounds = Vec<[BBox; 2]>;
+
+const EMPTY: BBox = BBox {
+    sup: V3d::splat(f32::NEG_INFINITY),
+    inf: V3d::splat(f32::INFINITY),
+};
+
+fn union(a: &BBox, b: &BBox) -> BBox {
+    BBox {
+        sup: a.sup.max(b.sup),
+        inf: a.inf.min(b.inf),
+    }
+}
+
+impl CollTree {
+    /// The tight [`SplitBounds`] of this tree over `vertices` / `triangles` (its owner's;
+    /// entries whose indices are out of range add nothing).
+    pub fn split_bounds(&self, vertices: &[V3d], triangles: &[[u16; 3]]) -> SplitBounds {
+        let mut out = vec![[EMPTY; 2]; self.splits.len()];
+        if self.splits.is_empty() {
+            return out;
+        }
+        let leaf_box = |first: usize, count: usize| {
+            let mut b = EMPTY;
+            for e in first..first + count {
+                let i = match &self.map {
+                    Some(m) => m.get(e).map(|&x| usize::from(x)),
+                    None => Some(e),
+                };
+                let Some(t) = i.and_then(|i| triangles.get(i)) else {
+                    continue;
+                };
+                for &k in t {
+                    if let Some(&v) = vertices.get(usize::from(k)) {
+                        b.sup = b.sup.max(v);
+                        b.inf = b.inf.min(v);
+                    }
+                }
+            }
+            b
+        };
+        // Post-order over a validated tree (each split reached once, depth ≤ 32).
+        let mut stack = vec![(0u16, false)];
+        let mut seen = vec![false; self.splits.len()];
+        while let Some((s, done)) = stack.pop() {
+            let si = usize::from(s);
+            let Some(sp) = self.splits.get(si) else {
+                continue;
+            };
+            if !done {
+                if std::mem::replace(&mut seen[si], true) {
+                    continue;
+                }
+                stack.push((s, true));
+                for c in [&sp.left, &sp.right] {
+                    if c.contents == CONTENTS_SPLIT {
+                        stack.push((c.index, false));
+                    }
+                }
+                continue;
+            }
+            let mut b = [EMPTY; 2];
+            for (k, c) in [&sp.left, &sp.right].into_iter().enumerate() {
+                b[k] = if c.contents == CONTENTS_SPLIT {
+                    out.get(usize::from(c.index))
+                        .map_or(EMPTY, |x| union(&x[0], &x[1]))
+                } else {
+                    leaf_box(usize::from(c.index), usize::from(c.contents))
+                };
+            }
+            out[si] = b;
+        }
+        out
+    }
+
+    /// [`Self::for_leaves_in_bbox`] over tight [`SplitBounds`].
+    pub fn for_leaves_in_bbox_bounded(
+        &self,
+        bounds: &[[BBox; 2]],
+        b: &BBox,
+        mut leaf: impl FnMut(usize, usize) -> bool,
+    ) -> bool {
+        if !bbox_overlap(&self.bbox, b) {
+            return true;
+        }
+        let mut stack: Vec<Node> = Vec::with_capacity(64);
+        stack.push(self.root());
+        while let Some(n) = stack.pop() {
+            match n {
+                Node::Leaf { first, count } => {
+                    if !leaf(usize::from(first), usize::from(count)) {
+                        return false;
+                    }
+                }
+                Node::Split(s) => {
+                    let (Some(sp), Some(bb)) =
+                        (self.splits.get(usize::from(s)), bounds.get(usize::from(s)))
+                    else {
+                        continue;
+                    };
+                    if bbox_overlap(&bb[1], b) {
+                        stack.push(child(&sp.right));
+                    }
+                    if bbox_overlap(&bb[0], b) {
+                        stack.push(child(&sp.left));
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// [`Self::for_leaves_on_line`] over tight [`SplitBounds`]: at each split the child the
+    /// line enters first is visited first.
+    #[allow(clippy::too_many_arguments)]
+    pub fn for_leaves_on_line_bounded(
+        &self,
+        bounds: &[[BBox; 2]],
+        start: V3d,
+        delta: V3d,
+        t0: f32,
+        far: &mut f32,
+        pad: f32,
+        mut leaf: impl FnMut(usize, usize, &mut f32) -> bool,
+    ) -> bool {
+        let Some((t0, _)) = clip_line_to_bbox(start, delta, &self.bbox, pad, t0, *far) else {
+            return true;
+        };
+        let inv = V3d::ONE / delta;
+        // Slab test with precomputed reciprocals; NaN-free because the line was validated
+        // and an axis with delta 0 gives ±inf, handled by min/max.
+        let enter = |b: &BBox, a0: f32, a1: f32| -> Option<f32> {
+            let lo = (b.inf - V3d::splat(pad) - start) * inv;
+            let hi = (b.sup + V3d::splat(pad) - start) * inv;
+            let tmin = lo.min(hi);
+            let tmax = lo.max(hi);
+            let mut e = a0;
+            let mut x = a1;
+            for k in 0..3 {
+                if delta[k] == 0.0 {
+                    if start[k] < b.inf[k] - pad || start[k] > b.sup[k] + pad {
+                        return None;
+                    }
+                } else {
+                    e = e.max(tmin[k]);
+                    x = x.min(tmax[k]);
+                }
+            }
+            (e <= x).then_some(e)
+        };
+        let mut stack: Vec<(Node, f32)> = Vec::with_capacity(64);
+        stack.push((self.root(), t0));
+        while let Some((n, te)) = stack.pop() {
+            if te > *far {
+                continue;
+            }
+            match n {
+                Node::Leaf { first, count } => {
+                    if !leaf(usize::from(first), usize::from(count), far) {
+                        return false;
+                    }
+                }
+                Node::Split(s) => {
+                    let (Some(sp), Some(bb)) =
+                        (self.splits.get(usize::from(s)), bounds.get(usize::from(s)))
+                    else {
+                        continue;
+                    };
+                    let l = enter(&bb[0], t0, *far);
+                    let r = enter(&bb[1], t0, *far);
+                    match (l, r) {
+                        (Some(a), Some(b)) => {
+                            if a <= b {
+                                stack.push((child(&sp.right), b));
+                                stack.push((child(&sp.left), a));
+                            } else {
+                                stack.push((child(&sp.left), a));
+                                stack.push((child(&sp.right), b));
+                            }
+                        }
+                        (Some(a), None) => stack.push((child(&sp.left), a)),
+                        (None, Some(b)) => stack.push((child(&sp.right), b)),
+                        (None, None) => {}
+                    }
+                }
+            }
+        }
+        true
+    }
+}
