@@ -211,8 +211,10 @@ fn wi_t18_r_wi_w_3_sector_at_point() {
 
 /// Grows a box by `n` ulps of its coordinates on every side.
 fn grow_ulps(b: &BBox, n: u32) -> BBox {
-    let up = |x: f32| (0..n).fold(x, |x, _| x.next_up());
-    let down = |x: f32| (0..n).fold(x, |x, _| x.next_down());
+    // n ulps of x (an ulp is at most |x|·ε; f32::MIN_POSITIVE covers zero).
+    let ulps = |x: f32| (x.abs() * f32::EPSILON).max(f32::MIN_POSITIVE) * n as f32;
+    let up = |x: f32| x + ulps(x);
+    let down = |x: f32| x - ulps(x);
     BBox {
         sup: V3d::new(up(b.sup.x), up(b.sup.y), up(b.sup.z)),
         inf: V3d::new(down(b.inf.x), down(b.inf.y), down(b.inf.z)),

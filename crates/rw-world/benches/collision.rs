@@ -46,7 +46,8 @@ const N: usize = 708;
 const SIZE: f32 = 1000.0;
 
 fn height(x: f32, z: f32) -> f32 {
-    20.0 + 10.0 * (x * 0.013).sin() * (z * 0.017).cos() + 8.0 * ((x + z) * 0.041).sin()
+    20.0 + 10.0 * (x * 0.013).sin() * (z * 0.017).cos()
+        + 8.0 * ((x + z) * 0.041).sin()
         + 2.0 * (x * 0.2).cos()
 }
 
@@ -68,7 +69,11 @@ fn scene() -> Vec<Triangle> {
     for _ in 0..1000 {
         let c = V3d::new(rng.unit() * SIZE, 0.0, rng.unit() * SIZE);
         let c = V3d::new(c.x, height(c.x, c.z), c.z);
-        let h = V3d::new(1.0 + rng.unit() * 4.0, 2.0 + rng.unit() * 8.0, 1.0 + rng.unit() * 4.0);
+        let h = V3d::new(
+            1.0 + rng.unit() * 4.0,
+            2.0 + rng.unit() * 8.0,
+            1.0 + rng.unit() * 4.0,
+        );
         let v = |k: usize| {
             c + V3d::new(
                 if k & 1 != 0 { h.x } else { -h.x },
@@ -76,7 +81,14 @@ fn scene() -> Vec<Triangle> {
                 if k & 4 != 0 { h.z } else { -h.z },
             )
         };
-        for q in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+        for q in [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ] {
             t.push([v(q[0]), v(q[1]), v(q[2])]);
             t.push([v(q[0]), v(q[2]), v(q[3])]);
         }
@@ -86,10 +98,10 @@ fn scene() -> Vec<Triangle> {
 
 fn random_rays(b: &BBox, n: usize) -> Vec<Line> {
     let mut rng = Rng(1);
-    let p = |rng: &mut Rng| {
-        b.inf + V3d::new(rng.unit(), rng.unit(), rng.unit()) * (b.sup - b.inf)
-    };
-    (0..n).map(|_| Line::new(p(&mut rng), p(&mut rng))).collect()
+    let p = |rng: &mut Rng| b.inf + V3d::new(rng.unit(), rng.unit(), rng.unit()) * (b.sup - b.inf);
+    (0..n)
+        .map(|_| Line::new(p(&mut rng), p(&mut rng)))
+        .collect()
 }
 
 fn camera_rays() -> Vec<Line> {
@@ -139,8 +151,15 @@ fn parry_ray(l: &Line) -> Ray {
 fn parry_all_hits(mesh: &TriMesh, l: &Line) -> usize {
     let ray = parry_ray(l);
     let mut n = 0;
-    for leaf in mesh.bvh().leaves(|node| node.aabb().intersects_local_ray(&ray, 1.0)) {
-        if mesh.triangle(leaf).cast_local_ray(&ray, 1.0, true).is_some() {
+    for leaf in mesh
+        .bvh()
+        .leaves(|node| node.aabb().intersects_local_ray(&ray, 1.0))
+    {
+        if mesh
+            .triangle(leaf)
+            .cast_local_ray(&ray, 1.0, true)
+            .is_some()
+        {
             n += 1;
         }
     }
@@ -166,7 +185,9 @@ fn bench(c: &mut Criterion) {
     collision::world_build_data(&mut world).unwrap();
     let t_tree = t0.elapsed();
     let verts: Vec<_> = tris.iter().flatten().map(|&v| pv(v)).collect();
-    let idx: Vec<[u32; 3]> = (0..tris.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+    let idx: Vec<[u32; 3]> = (0..tris.len() as u32)
+        .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+        .collect();
     let t0 = Instant::now();
     let mesh = TriMesh::new(verts, idx).unwrap();
     let t_parry = t0.elapsed();
@@ -179,7 +200,10 @@ fn bench(c: &mut Criterion) {
         t_tree,
         t_parry
     );
-    let rays = [("random", random_rays(&world.bounding_box(), 1000)), ("camera", camera_rays())];
+    let rays = [
+        ("random", random_rays(&world.bounding_box(), 1000)),
+        ("camera", camera_rays()),
+    ];
     let sph = spheres(1000);
     // Same answers (hit counts) before timing: a sanity check of the comparison.
     for (name, rs) in &rays {
@@ -196,7 +220,10 @@ fn bench(c: &mut Criterion) {
             })
             .sum();
         let theirs: usize = rs.iter().map(|l| parry_all_hits(&mesh, l)).sum();
-        let firsts = rs.iter().filter(|l| cw.first_hit(l).unwrap().is_some()).count();
+        let firsts = rs
+            .iter()
+            .filter(|l| cw.first_hit(l).unwrap().is_some())
+            .count();
         eprintln!("{name} rays: rwkit {ours} front-face hits ({firsts} rays hit), parry3d {theirs} two-sided hits");
     }
     let ours: usize = sph

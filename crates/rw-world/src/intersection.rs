@@ -22,7 +22,7 @@ pub fn line_triangle(start: V3d, delta: V3d, v0: V3d, v1: V3d, v2: V3d) -> Optio
     let e2 = v2 - v0;
     let p = delta.cross(e2);
     let det = e1.dot(p);
-    if !(det > RTINTSECEPSILON) {
+    if det <= RTINTSECEPSILON || det.is_nan() {
         return None;
     }
     let lo = -det * RTINTSECEDGEEPS;
@@ -62,17 +62,15 @@ pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<Sph
     let r = sphere.radius;
     let vc = [v0 - c, v1 - c, v2 - c];
     // 1. Axis fast reject.
-    for a in 0..3 {
-        if (vc[0][a] > r && vc[1][a] > r && vc[2][a] > r)
-            || (vc[0][a] < -r && vc[1][a] < -r && vc[2][a] < -r)
-        {
-            return None;
-        }
+    let lo = vc[0].min(vc[1]).min(vc[2]);
+    let hi = vc[0].max(vc[1]).max(vc[2]);
+    if lo.cmpgt(V3d::splat(r)).any() || hi.cmplt(V3d::splat(-r)).any() {
+        return None;
     }
     // 2. Degenerate triangle.
     let n = (v1 - v0).cross(v2 - v0);
     let len2 = n.length_squared();
-    if !(len2 > 0.0) {
+    if len2 <= 0.0 || len2.is_nan() {
         return None;
     }
     let nh = n / len2.sqrt();

@@ -305,8 +305,8 @@ fn corpus_picking_clump_picks_as_brute_force() {
         assert_eq!(got, want);
         // Triangles, brute force in world space.
         let mut best: Option<(usize, f32)> = None;
-        for i in 0..clump.atomics.len() {
-            if atomics[i].flags & 1 == 0 || !line_sphere(l.start, l.delta(), &atomics[i].sphere) {
+        for (i, wa) in atomics.iter().enumerate() {
+            if wa.flags & 1 == 0 || !line_sphere(l.start, l.delta(), &wa.sphere) {
                 continue;
             }
             let frame = rw_core::frame::FrameId(clump.atomics[i].frame as u32);

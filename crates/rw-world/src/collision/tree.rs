@@ -279,6 +279,44 @@ fn half(s: f32, d: f32, bound: f32, below: bool, t0: f32, t1: f32) -> Option<(f3
     (a <= b).then_some((a, b))
 }
 
+/// A traversal stack that lives on the call stack up to 64 entries (a validated tree needs
+/// at most 33) and spills to the heap beyond.
+struct Stack<T: Copy> {
+    buf: [Option<T>; 64],
+    len: usize,
+    spill: Vec<T>,
+}
+
+impl<T: Copy> Stack<T> {
+    fn new() -> Self {
+        Stack {
+            buf: [None; 64],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+    #[inline]
+    fn push(&mut self, v: T) {
+        if self.len < 64 {
+            self.buf[self.len] = Some(v);
+            self.len += 1;
+        } else {
+            self.spill.push(v);
+        }
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<T> {
+        if let Some(v) = self.spill.pop() {
+            return Some(v);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        self.buf[self.len]
+    }
+}
+
 /// Per-triangle build input.
 struct Item {
     lo: V3d,
@@ -479,7 +517,7 @@ impl CollTree {
         if !bbox_overlap(&self.bbox, b) {
             return true;
         }
-        let mut stack: Vec<Node> = Vec::with_capacity(64);
+        let mut stack: Stack<Node> = Stack::new();
         stack.push(self.root());
         while let Some(n) = stack.pop() {
             match n {
@@ -544,7 +582,7 @@ impl CollTree {
             }
             (e <= x).then_some(e)
         };
-        let mut stack: Vec<(Node, f32)> = Vec::with_capacity(64);
+        let mut stack: Stack<(Node, f32)> = Stack::new();
         stack.push((self.root(), t0));
         while let Some((n, te)) = stack.pop() {
             if te > *far {

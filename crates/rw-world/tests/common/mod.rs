@@ -110,8 +110,8 @@ pub fn geometry_of(tris: &[Tri]) -> Geometry {
     )
     .unwrap();
     for (i, t) in tris.iter().enumerate() {
-        for k in 0..3 {
-            g.morph_targets[0].vertices[3 * i + k] = t[k];
+        for (k, v) in t.iter().enumerate() {
+            g.morph_targets[0].vertices[3 * i + k] = *v;
         }
         g.triangles[i] = Triangle {
             vertices: [3 * i as u16, 3 * i as u16 + 1, 3 * i as u16 + 2],
