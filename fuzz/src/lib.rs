@@ -96,14 +96,17 @@ pub enum Outcome {
 }
 
 /// The engine the targets read with: the core plus the plugins whose stream codecs should be
-/// fuzzed through `RwFile::read`: RpMorph (0x105), RpDMorph (0x122), RpMatFX (0x120) and
-/// RpUVAnim (0x135).
+/// fuzzed through `RwFile::read`: RpHAnim (0x11E), RpSkin (0x116), RpMorph (0x105), RpDMorph (0x122), RpMatFX (0x120),
+/// RpUVAnim (0x135) and RpCollision (0x11D).
 pub fn engine() -> Engine {
     let mut e = Engine::init();
+    rw_anim::hanim::attach(&mut e).expect("RpHAnimPluginAttach on a fresh engine");
+    rw_anim::skin::attach(&mut e).expect("RpSkinPluginAttach on a fresh engine");
     rw_anim::morph::attach(&mut e).expect("RpMorphPluginAttach on a fresh engine");
     rw_anim::dmorph::attach(&mut e).expect("RpDMorphPluginAttach on a fresh engine");
     rw_fx::matfx::attach(&mut e).expect("RpMatFXPluginAttach on a fresh engine");
     rw_fx::uvanim::attach(&mut e).expect("RpUVAnimPluginAttach after RpMatFX");
+    rw_world::collision::attach(&mut e).expect("RpCollisionPluginAttach on a fresh engine");
     e.open().expect("RwEngineOpen");
     e.start().expect("RwEngineStart");
     e

@@ -5,17 +5,19 @@
 use rw_anim::{dmorph, hanim, morph, skin};
 use rw_core::Engine;
 use rw_fx::{matfx, uvanim};
+use rw_world::collision;
 
 /// `RwEngineInit`, every plugin's `PluginAttach`, `RwEngineOpen`, `RwEngineStart`.
 pub fn engine() -> Result<Engine, String> {
     let mut e = Engine::init();
-    let attach: [fn(&mut Engine) -> rw_core::error::Result<()>; 6] = [
+    let attach: [fn(&mut Engine) -> rw_core::error::Result<()>; 7] = [
         hanim::attach,
         skin::attach,
         morph::attach,
         dmorph::attach,
         matfx::attach,
         uvanim::attach,
+        collision::attach,
     ];
     for a in attach {
         a(&mut e).map_err(|e| e.to_string())?;
