@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 use std::path::Path;
 
 use rw_core::types::{BBox, Sphere, V3d};
-use rw_core::{Engine, Object, RwFile};
+use rw_core::{Object, RwFile};
 use rw_world::collision::{self, CollisionWorld, Intersection, Line};
 use rw_world::intersection::bbox_triangle;
 use serde_json::{json, Value};
@@ -98,18 +98,10 @@ pub struct Report {
     pub hits: Vec<Hit>,
 }
 
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    collision::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
-}
-
-/// Reads `path` with RpCollision attached.
+/// Reads `path` with every plugin attached (RpCollision among them).
 pub fn read(path: &Path) -> Result<RwFile, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(RwFile::read(&bytes, &engine()?)
+    Ok(RwFile::read(&bytes, &crate::plugins::engine()?)
         .map_err(|e| format!("{}: {e}", path.display()))?
         .file)
 }
