@@ -4,7 +4,7 @@
 //! toolkit (RtAnim), hierarchical animation (RpHAnim), compressed keyframes (RtCmpKey) and
 //! skinning (RpSkin), on rw-core's streams and plugin registry.
 
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod anim;

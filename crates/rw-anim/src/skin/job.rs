@@ -22,6 +22,10 @@ pub struct BonePalette {
     /// The same matrices for the skinning loop: three columns with the translation in their
     /// fourth lanes, `(x_axis, t.x)`, `(y_axis, t.y)`, `(z_axis, t.z)`.
     packed: Box<[[Vec4; 3]; MAX_BONES]>,
+    /// The same matrices as rows `right, up, at, pos` (each padded to four lanes) for the
+    /// AVX2 kernel, with its zero matrix for ignored weight slots after them.
+    #[cfg(target_arch = "x86_64")]
+    rows: Box<super::avx2::Palette>,
     num_bones: usize,
 }
 
@@ -55,9 +59,27 @@ impl BonePalette {
                 a.matrix3.z_axis.extend(a.translation.z),
             ];
         }
+        #[cfg(target_arch = "x86_64")]
+        let rows = {
+            let mut rows = Box::new([super::avx2::Rows::default(); MAX_BONES + 1]);
+            for (r, a) in rows.iter_mut().zip(matrices) {
+                let (x, y, z, t) = (
+                    a.matrix3.x_axis,
+                    a.matrix3.y_axis,
+                    a.matrix3.z_axis,
+                    a.translation,
+                );
+                r.0 = [
+                    x.x, x.y, x.z, 0.0, y.x, y.y, y.z, 0.0, z.x, z.y, z.z, 0.0, t.x, t.y, t.z, 0.0,
+                ];
+            }
+            rows
+        };
         Ok(BonePalette {
             matrices: m,
             packed,
+            #[cfg(target_arch = "x86_64")]
+            rows,
             num_bones: matrices.len(),
         })
     }
@@ -205,7 +227,32 @@ impl SkinningJob<'_> {
     /// ([`SkinningJob::validate`] first). An index at or past the palette's bone
     /// count in a used weight slot is an error reported after the pass (the outputs are then
     /// written but meaningless: such a bone counts as a zero matrix).
+    ///
+    /// On x86-64 CPUs with AVX2 and FMA (detected at run time) this runs a 256-bit kernel;
+    /// elsewhere the portable path of [`SkinningJob::run_portable`]. Both give the scalar
+    /// reference's results up to float rounding.
     pub fn run(self) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        if super::avx2::available() {
+            self.validate()?;
+            let top = super::avx2::skin(
+                &self.palette.rows,
+                self.weights,
+                self.indices,
+                self.positions,
+                self.normals,
+                self.out_positions,
+                self.out_normals,
+            );
+            return self.palette.check_index(top);
+        }
+        self.run_portable()
+    }
+
+    /// [`SkinningJob::run`] without the CPU-specific kernel: 128-bit lanes of baseline
+    /// x86-64 (SSE2) or the target's portable SIMD — what `run` does on CPUs without AVX2 and
+    /// FMA.
+    pub fn run_portable(self) -> Result<()> {
         self.validate()?;
         let pal = &*self.palette.packed;
         let top = if self.normals.is_empty() {

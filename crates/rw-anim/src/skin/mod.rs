@@ -9,6 +9,8 @@
 //! runs both for an atomic of a clump.
 
 mod atomic;
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 mod job;
 mod stream;
 

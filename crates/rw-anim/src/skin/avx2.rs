@@ -1,0 +1,363 @@
+//! The AVX2 + FMA kernel of [`super::SkinningJob::run`] (RpSkin's generic matrix blend),
+//! chosen at run time when the CPU has both; [`super::job`] keeps the portable path.
+//!
+//! Per vertex, in 256-bit lanes: the weight slots after the first zero weight are masked
+//! off and their bones replaced by a zero matrix ([`ZERO_BONE`], R-SK-2), the four weighted
+//! bone matrices are summed as two 8-lane halves `(right, up)` and `(at, pos)` (two FMAs a
+//! bone), then position and normal are transformed together, `(p, n)` lane-broadcast against
+//! `(row, row)` pairs (three FMAs), and the normal is normalised with a square root and a
+//! division (the same `1/√(n·n)` as glam's `normalize_or_zero`).
+//!
+//! The loads and stores are 16 bytes wide on 12-byte vectors: they touch the first 4 bytes of
+//! the next element, so the kernel runs on all vertices but the last, and the last goes
+//! through padded copies.
+
+#![allow(unsafe_code)]
+
+use std::arch::x86_64::*;
+
+use glam::Vec3;
+use rw_core::types::V3d;
+
+use super::{MatrixWeights, MAX_BONES};
+
+/// The palette entry every ignored weight slot reads: a zero matrix past the 256 bones a
+/// byte can name.
+pub(super) const ZERO_BONE: usize = MAX_BONES;
+
+/// One bone's skin matrix for the kernel: rows `right, 0, up, 0, at, 0, pos, 0`.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+pub(super) struct Rows(pub(super) [f32; 16]);
+
+/// The kernel's palette: the bones, then padding zero matrices, then [`ZERO_BONE`].
+pub(super) type Palette = [Rows; MAX_BONES + 1];
+
+/// Whether this CPU runs the kernel (AVX2 and FMA).
+#[inline]
+pub(super) fn available() -> bool {
+    is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+}
+
+/// Skins `positions` (and `normals` when `with_normals`; they are then as long as the
+/// positions, as are the outputs) and returns one past the highest bone index used (0 if
+/// none). The caller has checked [`available`] and the lengths.
+pub(super) fn skin(
+    pal: &Palette,
+    weights: &[MatrixWeights],
+    indices: &[u32],
+    positions: &[V3d],
+    normals: &[V3d],
+    out_positions: &mut [V3d],
+    out_normals: &mut [V3d],
+) -> u32 {
+    let n = positions.len();
+    let with_normals = !normals.is_empty();
+    assert!(
+        weights.len() == n
+            && indices.len() == n
+            && out_positions.len() == n
+            && (!with_normals || (normals.len() == n && out_normals.len() == n)),
+        "skinning kernel: array lengths differ"
+    );
+    if n == 0 {
+        return 0;
+    }
+    let body = n - 1;
+    // SAFETY: `available()` holds (the caller's contract, checked by a debug assertion);
+    // every pointer covers `body + 1` elements, so the 16-byte accesses at `body - 1` stay
+    // inside the slices.
+    debug_assert!(available());
+    let mut top = unsafe {
+        kernel(
+            pal,
+            weights.as_ptr(),
+            indices.as_ptr(),
+            positions.as_ptr(),
+            if with_normals {
+                normals.as_ptr()
+            } else {
+                positions.as_ptr()
+            },
+            out_positions.as_mut_ptr(),
+            if with_normals {
+                out_normals.as_mut_ptr()
+            } else {
+                std::ptr::null_mut()
+            },
+            body,
+        )
+    };
+    // The last vertex, through copies with a padding element behind them.
+    let p = [positions[body], Vec3::ZERO];
+    let nr = [
+        if with_normals {
+            normals[body]
+        } else {
+            positions[body]
+        },
+        Vec3::ZERO,
+    ];
+    let mut op = [Vec3::ZERO; 2];
+    let mut on = [Vec3::ZERO; 2];
+    // SAFETY: as above; the copies hold two elements each.
+    let last = unsafe {
+        kernel(
+            pal,
+            &weights[body],
+            &indices[body],
+            p.as_ptr(),
+            nr.as_ptr(),
+            op.as_mut_ptr(),
+            if with_normals {
+                on.as_mut_ptr()
+            } else {
+                std::ptr::null_mut()
+            },
+            1,
+        )
+    };
+    top = top.max(last);
+    out_positions[body] = op[0];
+    if with_normals {
+        out_normals[body] = on[0];
+    }
+    top
+}
+
+/// Vertices whose normals are normalised together (one square root and division).
+const GROUP: usize = 4;
+
+/// The kernel's constants and running state.
+struct State {
+    base: *const f32,
+    zero_bone: __m128i,
+    one_i: __m128i,
+    /// One past the highest bone of the vertices with fewer than four weights.
+    top: __m128i,
+    /// The highest byte of the packed indices of four-weight vertices.
+    top_bytes: __m128i,
+    /// Whether any vertex had four weights.
+    any_full: bool,
+}
+
+/// `vbroadcastss` from memory. Written as assembly because the compiler, which has the
+/// weights in a register already, would otherwise broadcast from that register with a
+/// shuffle each, on the port the rest of the kernel needs.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn broadcast(p: *const f32) -> __m256 {
+    let r: __m256;
+    std::arch::asm!(
+        "vbroadcastss {r}, dword ptr [{p}]",
+        r = out(ymm_reg) r,
+        p = in(reg) p,
+        options(pure, readonly, nostack, preserves_flags),
+    );
+    r
+}
+
+/// `Σ w_j · S_j` of four bones as `(right, up)` and `(at, pos)`, in two chains of two.
+#[inline(always)]
+unsafe fn blend4(m: [*const f32; 4], w: [__m256; 4]) -> (__m256, __m256) {
+    let a01 = _mm256_fmadd_ps(
+        w[1],
+        _mm256_load_ps(m[1]),
+        _mm256_mul_ps(w[0], _mm256_load_ps(m[0])),
+    );
+    let b01 = _mm256_fmadd_ps(
+        w[1],
+        _mm256_load_ps(m[1].add(8)),
+        _mm256_mul_ps(w[0], _mm256_load_ps(m[0].add(8))),
+    );
+    let a23 = _mm256_fmadd_ps(
+        w[3],
+        _mm256_load_ps(m[3]),
+        _mm256_mul_ps(w[2], _mm256_load_ps(m[2])),
+    );
+    let b23 = _mm256_fmadd_ps(
+        w[3],
+        _mm256_load_ps(m[3].add(8)),
+        _mm256_mul_ps(w[2], _mm256_load_ps(m[2].add(8))),
+    );
+    (_mm256_add_ps(a01, a23), _mm256_add_ps(b01, b23))
+}
+
+/// One vertex: blends its bone matrices, stores its skinned position and returns the
+/// unnormalised normal (`n·M₃ₓ₃`, lane 3 zero).
+#[inline(always)]
+unsafe fn vertex(
+    s: &mut State,
+    w: *const MatrixWeights,
+    idx: *const u32,
+    pp: *const V3d,
+    pn: *const V3d,
+    op: *mut V3d,
+) -> __m128 {
+    let wv = _mm_loadu_ps(w as *const f32);
+    let nonzero = _mm_movemask_ps(_mm_cmpneq_ps(wv, _mm_setzero_ps()));
+    let (a, b) = if nonzero == 0xF {
+        // Four weights (the common case): bones and weights straight from memory.
+        let packed = *idx;
+        s.top_bytes = _mm_max_epu8(s.top_bytes, _mm_cvtsi32_si128(packed as i32));
+        s.any_full = true;
+        let m = |k: u32| s.base.add((((packed >> (8 * k)) & 0xFF) as usize) << 4);
+        let w = w as *const f32;
+        blend4(
+            [m(0), m(1), m(2), m(3)],
+            [
+                broadcast(w),
+                broadcast(w.add(1)),
+                broadcast(w.add(2)),
+                broadcast(w.add(3)),
+            ],
+        )
+    } else {
+        // Slots at or after the first zero weight (an OR-scan of `w == 0` across lanes)
+        // get weight 0 and the zero matrix.
+        let z = _mm_castps_si128(_mm_cmpeq_ps(wv, _mm_setzero_ps()));
+        let z = _mm_or_si128(z, _mm_slli_si128::<4>(z));
+        let ign = _mm_or_si128(z, _mm_slli_si128::<8>(z));
+        let wv = _mm_andnot_ps(_mm_castsi128_ps(ign), wv);
+        let b = _mm_cvtepu8_epi32(_mm_cvtsi32_si128(*idx as i32));
+        s.top = _mm_max_epu32(s.top, _mm_andnot_si128(ign, _mm_add_epi32(b, s.one_i)));
+        let b = _mm_blendv_epi8(b, s.zero_bone, ign);
+        // Bone offsets in floats (16 a bone).
+        let off = _mm_slli_epi32::<4>(b);
+        let w256 = _mm256_castps128_ps256(wv);
+        blend4(
+            [
+                s.base.add(_mm_cvtsi128_si32(off) as usize),
+                s.base.add(_mm_extract_epi32::<1>(off) as usize),
+                s.base.add(_mm_extract_epi32::<2>(off) as usize),
+                s.base.add(_mm_extract_epi32::<3>(off) as usize),
+            ],
+            [
+                _mm256_permutevar8x32_ps(w256, _mm256_set1_epi32(0)),
+                _mm256_permutevar8x32_ps(w256, _mm256_set1_epi32(1)),
+                _mm256_permutevar8x32_ps(w256, _mm256_set1_epi32(2)),
+                _mm256_permutevar8x32_ps(w256, _mm256_set1_epi32(3)),
+            ],
+        )
+    };
+    let right = _mm256_castps256_ps128(a);
+    let up = _mm256_extractf128_ps::<1>(a);
+    let at = _mm256_castps256_ps128(b);
+    let pos = _mm256_extractf128_ps::<1>(b);
+    let p = &*pp;
+    let n = &*pn;
+    let bc = |x: &f32| _mm_broadcast_ss(x);
+    let r = _mm_fmadd_ps(bc(&p.x), right, pos);
+    let r = _mm_fmadd_ps(bc(&p.y), up, r);
+    let r = _mm_fmadd_ps(bc(&p.z), at, r);
+    _mm_storeu_ps(op as *mut f32, r);
+    let nn = _mm_mul_ps(bc(&n.x), right);
+    let nn = _mm_fmadd_ps(bc(&n.y), up, nn);
+    _mm_fmadd_ps(bc(&n.z), at, nn)
+}
+
+/// `n · inv`, zero where `ok` is clear (glam's `normalize_or_zero`: zero where
+/// `1/√(n·n)` is not finite and positive).
+#[inline(always)]
+unsafe fn normalised(n: __m128, inv: __m128, ok: __m128) -> __m128 {
+    _mm_and_ps(_mm_mul_ps(n, inv), ok)
+}
+
+/// The loop over `count` vertices. `pn` holds the normals (or anything readable when
+/// `on` is null: positions only). Every pointer must be valid for `count` elements plus 4
+/// bytes.
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel(
+    pal: &Palette,
+    w: *const MatrixWeights,
+    idx: *const u32,
+    pp: *const V3d,
+    pn: *const V3d,
+    op: *mut V3d,
+    on: *mut V3d,
+    count: usize,
+) -> u32 {
+    let mut c = State {
+        base: pal.as_ptr() as *const f32,
+        zero_bone: _mm_set1_epi32(ZERO_BONE as i32),
+        one_i: _mm_set1_epi32(1),
+        top: _mm_setzero_si128(),
+        top_bytes: _mm_setzero_si128(),
+        any_full: false,
+    };
+    let one = _mm_set1_ps(1.0);
+    let inf = _mm_set1_ps(f32::INFINITY);
+    let mut i = 0;
+    if !on.is_null() {
+        while i + GROUP <= count {
+            let mut v = |k: usize| {
+                vertex(
+                    &mut c,
+                    w.add(i + k),
+                    idx.add(i + k),
+                    pp.add(i + k),
+                    pn.add(i + k),
+                    op.add(i + k),
+                )
+            };
+            let n0 = v(0);
+            let n1 = v(1);
+            let n2 = v(2);
+            let n3 = v(3);
+            // The four normals as x, y, z rows; 1/√(n·n) for the four at once; back.
+            let t0 = _mm_unpacklo_ps(n0, n1); // x0 x1 y0 y1
+            let t1 = _mm_unpacklo_ps(n2, n3); // x2 x3 y2 y3
+            let t2 = _mm_unpackhi_ps(n0, n1); // z0 z1 . .
+            let t3 = _mm_unpackhi_ps(n2, n3); // z2 z3 . .
+            let x = _mm_movelh_ps(t0, t1);
+            let y = _mm_movehl_ps(t1, t0);
+            let z = _mm_movelh_ps(t2, t3);
+            let d = _mm_fmadd_ps(z, z, _mm_fmadd_ps(y, y, _mm_mul_ps(x, x)));
+            let inv = _mm_div_ps(one, _mm_sqrt_ps(d));
+            let ok = _mm_and_ps(_mm_cmplt_ps(_mm_setzero_ps(), inv), _mm_cmplt_ps(inv, inf));
+            let (x, y, z) = (
+                _mm_and_ps(_mm_mul_ps(x, inv), ok),
+                _mm_and_ps(_mm_mul_ps(y, inv), ok),
+                _mm_and_ps(_mm_mul_ps(z, inv), ok),
+            );
+            let xy0 = _mm_unpacklo_ps(x, y); // x0 y0 x1 y1
+            let xy1 = _mm_unpackhi_ps(x, y); // x2 y2 x3 y3
+            let z0 = _mm_unpacklo_ps(z, _mm_setzero_ps()); // z0 0 z1 0
+            let z1 = _mm_unpackhi_ps(z, _mm_setzero_ps()); // z2 0 z3 0
+            let st = |k: usize, x: __m128| _mm_storeu_ps(on.add(i + k) as *mut f32, x);
+            st(0, _mm_movelh_ps(xy0, z0));
+            st(1, _mm_movehl_ps(z0, xy0));
+            st(2, _mm_movelh_ps(xy1, z1));
+            st(3, _mm_movehl_ps(z1, xy1));
+            i += GROUP;
+        }
+    }
+    while i < count {
+        let n = vertex(
+            &mut c,
+            w.add(i),
+            idx.add(i),
+            pp.add(i),
+            pn.add(i),
+            op.add(i),
+        );
+        if !on.is_null() {
+            let d = _mm_dp_ps::<0x7F>(n, n);
+            let inv = _mm_div_ps(one, _mm_sqrt_ps(d));
+            let ok = _mm_and_ps(_mm_cmplt_ps(_mm_setzero_ps(), inv), _mm_cmplt_ps(inv, inf));
+            _mm_storeu_ps(on.add(i) as *mut f32, normalised(n, inv, ok));
+        }
+        i += 1;
+    }
+    let t = _mm_max_epu32(c.top, _mm_shuffle_epi32::<0x4E>(c.top));
+    let t = _mm_max_epu32(t, _mm_shuffle_epi32::<0xB1>(t));
+    let top = _mm_cvtsi128_si32(t) as u32;
+    if c.any_full {
+        let bytes = _mm_cvtsi128_si32(c.top_bytes) as u32;
+        let full = bytes.to_le_bytes().into_iter().max().unwrap_or(0) as u32 + 1;
+        top.max(full)
+    } else {
+        top
+    }
+}
