@@ -9,6 +9,7 @@
 
 pub mod anim;
 pub mod cmpkey;
+mod cpu;
 pub mod hanim;
 pub mod quat;
 pub mod skin;

@@ -1310,3 +1310,75 @@ fn corpus_hanimsub_sub_hierarchy_animations() {
         }
     }
 }
+
+/// The standard-keyframe fast path of `RpHAnimHierarchyAddAnimTime` (keyframe access
+/// compiled in, the interpolation loop compiled for the CPU) gives the general
+/// `RtAnimInterpolatorAddAnimTime` frames bit for bit: hanim1 × anim0 (56 nodes, the pose
+/// benchmark's case) over two durations in 1/60 s steps, then through an animation switch, a
+/// backwards step and a wrap; and the pose job built on it gives, bit for bit, the matrices
+/// of `RpHAnimKeyFrameApply` + `Hierarchy::update_matrices` at every step.
+#[test]
+fn std_key_fast_path_is_bit_for_bit_the_general_path() {
+    let Some(root) = corpus() else { return };
+    let e = engine();
+    let mut r = rig(&root, "rwsdk37/examples/hanim1/models/clump.dff", &e);
+    let a0: Arc<dyn PlayableAnimation<HAnimInterpFrame>> =
+        read_anim(&root, "rwsdk37/examples/hanim1/models/anim0.anm")
+            .into_playable()
+            .unwrap();
+    let a1: Arc<dyn PlayableAnimation<HAnimInterpFrame>> =
+        read_anim(&root, "rwsdk37/examples/hanim1/models/anim1.anm")
+            .into_playable()
+            .unwrap();
+    let n = r.h.num_nodes();
+    assert_eq!(n, 56);
+    let mut play = HierarchyAnim::new(&r.h).unwrap();
+    play.set_current_anim(a0.clone()).unwrap();
+    let mut reference = Interpolator::<HAnimInterpFrame>::new(n, 36);
+    reference.set_current_anim(a0.clone()).unwrap();
+    let bits = |f: &[HAnimInterpFrame]| -> Vec<[u32; 7]> {
+        f.iter()
+            .map(|f| [f.q.x, f.q.y, f.q.z, f.q.w, f.t.x, f.t.y, f.t.z].map(f32::to_bits))
+            .collect()
+    };
+    let mut job = PoseJob::for_hierarchy(&r.h).unwrap();
+    let parent = t(1.0, -2.0, 3.0);
+    let mut out = vec![RwMatrix::IDENTITY; n];
+    let mut want = vec![RwMatrix::IDENTITY; n];
+    let flags_of: Vec<u32> = r.h.nodes().iter().map(|n| n.flags).collect();
+    let steps = (2.0 * a0.duration() * 60.0) as usize + 3;
+    for s in 0..steps {
+        play.add_anim_time(1.0 / 60.0).unwrap();
+        reference.add_anim_time(1.0 / 60.0).unwrap();
+        assert_eq!(
+            play.current_time().to_bits(),
+            reference.current_time().to_bits()
+        );
+        assert_eq!(bits(play.frames()), bits(reference.frames()), "step {s}");
+        job.run(play.frames(), &parent, Some(&mut out)).unwrap();
+        let locals: Vec<RwMatrix> = play.frames().iter().map(stdkey::apply).collect();
+        hanim::local_to_world(&flags_of, &locals, &parent, &mut want).unwrap();
+        for (a, b) in out.iter().zip(&want) {
+            assert_eq!(
+                rows(a).map(|v| v.to_array().map(f32::to_bits)),
+                rows(b).map(|v| v.to_array().map(f32::to_bits)),
+                "step {s}"
+            );
+        }
+    }
+    // Another animation, a step back, a wrap forward.
+    play.set_current_anim(a1.clone()).unwrap();
+    reference.set_current_anim(a1).unwrap();
+    for (back, dt) in [(false, 0.4), (true, 0.25), (false, 0.1), (false, 5.0)] {
+        if back {
+            play.sub_anim_time(dt).unwrap();
+            reference.sub_anim_time(dt).unwrap();
+        } else {
+            play.add_anim_time(dt).unwrap();
+            reference.add_anim_time(dt).unwrap();
+        }
+        assert_eq!(bits(play.frames()), bits(reference.frames()));
+    }
+    r.update(&mut play);
+    assert!(r.h.matrix_array().unwrap().iter().all(finite));
+}

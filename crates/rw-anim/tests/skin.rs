@@ -1195,3 +1195,130 @@ fn legacy_atomic_skin_chunk_is_kept() {
         .write(data, &b, &mut Writer::new())
         .unwrap());
 }
+
+/// Runs `run`, `run_portable` and `run_scalar` on the same inputs; returns their outputs
+/// (positions, normals) and results.
+#[allow(clippy::type_complexity)]
+fn three_paths(
+    pal: &BonePalette,
+    weights: &[MatrixWeights],
+    indices: &[u32],
+    p: &[V3d],
+    nr: &[V3d],
+) -> [(Vec<V3d>, Vec<V3d>, bool); 3] {
+    [0, 1, 2].map(|k| {
+        let mut op = vec![V3d::splat(7.0); p.len()];
+        let mut on = vec![V3d::splat(7.0); nr.len()];
+        let job = SkinningJob {
+            palette: pal,
+            weights,
+            indices,
+            positions: p,
+            normals: nr,
+            out_positions: &mut op,
+            out_normals: &mut on,
+        };
+        let ok = match k {
+            0 => job.run(),
+            1 => job.run_portable(),
+            _ => job.run_scalar(),
+        }
+        .is_ok();
+        (op, on, ok)
+    })
+}
+
+/// The CPU-specific kernel of `SkinningJob::run` (AVX2 + FMA where the CPU has them) and the
+/// portable path agree with each other and with the scalar reference, for every vertex count
+/// from 1 to 70 (the kernel's groups of four and its last-vertex copy) and 1000, every
+/// number of leading weights 0–4 (R-SK-2), with and without normals, and for zero normals
+/// (normalised to zero).
+#[test]
+fn cpu_kernel_matches_portable_and_scalar_paths() {
+    let mut r = Rng(0x1234_5678_9ABC_DEF1);
+    let bones: Vec<Affine3A> = (0..7)
+        .map(|_| {
+            Affine3A::from_rotation_translation(
+                Quat::from_rotation_y(r.unit() * 6.0) * Quat::from_rotation_x(r.unit() * 2.0),
+                Vec3::new(r.unit(), r.unit(), r.unit()) * 8.0 - 4.0,
+            )
+        })
+        .collect();
+    let pal = BonePalette::new(&bones).unwrap();
+    for n in (1..=70).chain([1000]) {
+        let mut weights = Vec::new();
+        let mut indices = Vec::new();
+        for i in 0..n {
+            let k = (i * 7 + n) % 6; // 0..=5; 5 counts as four
+            let mut w = [0.0f32; 4];
+            for x in w.iter_mut().take(k.min(4)) {
+                *x = 0.05 + r.unit();
+            }
+            weights.push(MatrixWeights::new(w));
+            let mut b = || (r.unit() * 6.99) as u8;
+            indices.push(pack_indices(b(), b(), b(), b()));
+        }
+        let p: Vec<V3d> = (0..n)
+            .map(|_| V3d::new(r.unit(), r.unit(), r.unit()) * 6.0 - 3.0)
+            .collect();
+        let mut nr: Vec<V3d> = (0..n)
+            .map(|_| V3d::new(r.unit() - 0.5, r.unit() - 0.5, r.unit()))
+            .collect();
+        nr[n / 2] = V3d::ZERO;
+        for normals in [&nr[..], &[]] {
+            let [fast, portable, scalar] = three_paths(&pal, &weights, &indices, &p, normals);
+            assert!(fast.2 && portable.2 && scalar.2);
+            for i in 0..n {
+                for (a, b) in [(&fast, &portable), (&fast, &scalar)] {
+                    assert!(close(a.0[i], b.0[i], 1e-4), "n {n} vertex {i}");
+                    if !normals.is_empty() {
+                        assert!(close(a.1[i], b.1[i], 1e-5), "n {n} normal {i}");
+                    }
+                }
+            }
+            if !normals.is_empty() {
+                assert_eq!(fast.1[n / 2], V3d::ZERO, "a zero normal stays zero");
+            }
+        }
+    }
+}
+
+/// R-SK-2 in the kernels: slots after the first zero weight are ignored whatever they hold —
+/// a NaN or infinite weight, a bone past the palette, a bone whose matrix is infinite — and a
+/// used slot naming a bone past the palette is an error in every path.
+#[test]
+fn ignored_slots_cannot_leak_into_the_result() {
+    let inf = Affine3A::from_scale(Vec3::splat(f32::INFINITY));
+    let pal = BonePalette::new(&[Affine3A::from_translation(Vec3::X), inf]).unwrap();
+    let weights = [
+        MatrixWeights::new([1.0, 0.0, f32::NAN, 0.5]),
+        MatrixWeights::new([0.5, 0.5, 0.0, f32::INFINITY]),
+        MatrixWeights::new([1.0, 0.0, 1.0, 1.0]),
+        MatrixWeights::new([0.0, 1.0, 1.0, 1.0]),
+        MatrixWeights::new([1.0, 0.0, 0.0, 0.0]),
+    ];
+    let indices = [
+        pack_indices(0, 1, 1, 1),
+        pack_indices(0, 0, 1, 200),
+        pack_indices(0, 200, 1, 1),
+        pack_indices(1, 1, 1, 1),
+        pack_indices(0, 255, 255, 255),
+    ];
+    let p = [V3d::new(1.0, 2.0, 3.0); 5];
+    let nr = [V3d::new(0.0, 0.0, 2.0); 5];
+    for (op, on, ok) in three_paths(&pal, &weights, &indices, &p, &nr) {
+        assert!(ok);
+        for i in [0, 1, 2, 4] {
+            assert_eq!(op[i], V3d::new(2.0, 2.0, 3.0), "vertex {i}");
+            assert_eq!(on[i], V3d::Z, "vertex {i}");
+        }
+        // A first weight of 0: nothing is used, the vertex collapses to the origin.
+        assert_eq!(op[3], V3d::ZERO);
+        assert_eq!(on[3], V3d::ZERO);
+    }
+    let used_past = [pack_indices(0, 2, 0, 0)];
+    let w = [MatrixWeights::new([0.5, 0.5, 0.0, 0.0])];
+    for (_, _, ok) in three_paths(&pal, &w, &used_past, &p[..1], &nr[..1]) {
+        assert!(!ok, "bone 2 of a 2-bone palette is used");
+    }
+}

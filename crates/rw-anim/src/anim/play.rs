@@ -105,8 +105,14 @@ impl<F: InterpFrame> PlayState<F> {
             } else {
                 self.last_node + 1
             };
-            let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
-                break;
+            // Most often the very node searched first (keyframes alternate between nodes).
+            let m = if self.pairs.get(start).is_some_and(|q| q[1] == p) {
+                start
+            } else {
+                let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
+                    break;
+                };
+                m
             };
             self.pairs[m] = [p, next as u32];
             self.last_node = m;
@@ -121,6 +127,20 @@ impl<F: InterpFrame> PlayState<F> {
         anim: &A,
         dt: f32,
         cb_time: f32,
+    ) -> (bool, bool) {
+        self.add_with(anim, dt, cb_time, |a, pairs, t, frames| {
+            a.interpolate_nodes(pairs, t, frames)
+        })
+    }
+
+    /// [`PlayState::add`] with `interpolate` standing for the animation's
+    /// `interpolate_nodes` (which it must equal): a scheme's fast path with state of its own.
+    pub(crate) fn add_with<A: ?Sized + PlayableAnimation<F>>(
+        &mut self,
+        anim: &A,
+        dt: f32,
+        cb_time: f32,
+        interpolate: impl FnOnce(&A, &[[u32; 2]], f32, &mut [F]),
     ) -> (bool, bool) {
         let d = anim.duration();
         let mut t = self.current_time;
@@ -137,7 +157,7 @@ impl<F: InterpFrame> PlayState<F> {
         }
         self.current_time = t;
         self.advance(anim, t);
-        anim.interpolate_nodes(&self.pairs, t, &mut self.frames);
+        interpolate(anim, &self.pairs, t, &mut self.frames);
         (triggered, looped)
     }
 

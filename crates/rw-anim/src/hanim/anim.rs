@@ -54,7 +54,7 @@ use crate::anim::{
     AnimRegistry, Animation, CallbackAction, Interpolator, Operand, PlayableAnimation,
 };
 use crate::cmpkey::CmpKeyScheme;
-use crate::stdkey::{HAnimInterpFrame, StdKeyScheme};
+use crate::stdkey::HAnimInterpFrame;
 
 /// The interpolator type of RpHAnim (`RpHAnimHierarchy` `currentAnim`): an `RtAnimInterpolator`
 /// of `RpHAnimInterpFrame`s, which both the standard and the compressed scheme produce.
@@ -86,7 +86,9 @@ pub struct PoseJob {
     parents: Vec<u32>,
     /// The nodes by depth (then index): every parent before its children, and the nodes of
     /// one depth — independent of each other — side by side.
-    order: Vec<u32>,
+    /// `[node, parent slot]` in that order (the parent slot of a root is the initial
+    /// parent's, after the nodes).
+    steps: Vec<[u32; 2]>,
     world: Vec<Affine3A>,
     world_flags: u32,
 }
@@ -158,14 +160,15 @@ impl PoseJob {
         let mut order: Vec<u32> = (0..parents.len() as u32).collect();
         order.sort_by_key(|&i| (depth[i as usize], i));
         let n = parents.len() as u32;
-        let parents = parents
+        let parents: Vec<u32> = parents
             .into_iter()
             .map(|p| if p == ROOT { n } else { p })
             .collect();
+        let steps = order.iter().map(|&i| [i, parents[i as usize]]).collect();
         Ok(PoseJob {
             node_flags: node_flags.to_vec(),
             parents,
-            order,
+            steps,
             world: vec![Affine3A::IDENTITY; node_flags.len() + 1],
             world_flags: MATRIX_TYPE_ORTHONORMAL,
         })
@@ -222,14 +225,17 @@ impl PoseJob {
         if let Some(slot) = self.world.get_mut(n) {
             *slot = parent.to_affine();
         }
-        match out {
-            Some(out) => self.pass(frames, |i, w| {
-                if let Some(o) = out.get_mut(i) {
-                    *o = to_rw(w, flags);
-                }
-            }),
-            None => self.pass(frames, |_, _| {}),
-        }
+        crate::cpu::with_avx(
+            #[inline(always)]
+            || match out.and_then(|o| o.get_mut(..n)) {
+                Some(out) => self.pass(frames, |i, w| {
+                    if let Some(o) = out.get_mut(i) {
+                        *o = to_rw(w, flags);
+                    }
+                }),
+                None => self.pass(frames, |_, _| {}),
+            },
+        );
         Ok(())
     }
 
@@ -237,12 +243,9 @@ impl PoseJob {
     #[inline(always)]
     fn pass(&mut self, frames: &[HAnimInterpFrame], mut emit: impl FnMut(usize, &Affine3A)) {
         let world = &mut self.world[..];
-        for &i in &self.order {
+        for &[i, pi] in &self.steps {
             let i = i as usize;
-            let (Some(&pi), Some(f)) = (self.parents.get(i), frames.get(i)) else {
-                continue;
-            };
-            let Some(p) = world.get(pi as usize) else {
+            let (Some(p), Some(f)) = (world.get(pi as usize), frames.get(i)) else {
                 continue;
             };
             let w = compose(p, f);
@@ -409,7 +412,7 @@ impl HierarchyAnim {
         if compressed {
             self.interp.add_anim_time_as::<CmpKeyScheme>(dt)
         } else {
-            self.interp.add_anim_time_as::<StdKeyScheme>(dt)
+            crate::stdkey::add_anim_time(&mut self.interp, dt)
         }
     }
 
