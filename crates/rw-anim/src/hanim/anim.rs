@@ -88,9 +88,40 @@ pub struct PoseJob {
     /// one depth — independent of each other — side by side.
     /// `[node, parent slot]` in that order (the parent slot of a root is the initial
     /// parent's, after the nodes).
-    steps: Vec<[u32; 2]>,
+    steps: Steps,
     world: Vec<Affine3A>,
     world_flags: u32,
+}
+
+/// The steps of a [`PoseJob`] pass, `[node, parent slot]`, checked when made: every node
+/// is below `n` and every parent slot at most `n` (slot `n` holds the initial parent).
+#[derive(Debug, Clone)]
+pub(super) struct Steps {
+    steps: Vec<[u32; 2]>,
+    n: usize,
+}
+
+impl Steps {
+    /// The steps, or none if one is out of range (which [`PoseJob::new`] never makes).
+    fn new(steps: Vec<[u32; 2]>, n: usize) -> Steps {
+        let ok = steps
+            .iter()
+            .all(|&[i, p]| (i as usize) < n && (p as usize) <= n);
+        Steps {
+            steps: if ok { steps } else { Vec::new() },
+            n,
+        }
+    }
+
+    /// The steps; each `[node, parent]` has `node < n` and `parent ≤ n`.
+    pub(super) fn as_slice(&self) -> &[[u32; 2]] {
+        &self.steps
+    }
+
+    /// The node count.
+    pub(super) fn n(&self) -> usize {
+        self.n
+    }
 }
 
 /// `local × parent` for one node: the local rotation of `RtQuatUnitConvertToMatrix` (its nine
@@ -132,7 +163,7 @@ fn compose(parent: &Affine3A, f: &HAnimInterpFrame) -> Affine3A {
 }
 
 #[inline(always)]
-fn to_rw(a: &Affine3A, flags: u32) -> RwMatrix {
+pub(super) fn to_rw(a: &Affine3A, flags: u32) -> RwMatrix {
     RwMatrix {
         right: a.matrix3.x_axis.into(),
         up: a.matrix3.y_axis.into(),
@@ -164,7 +195,10 @@ impl PoseJob {
             .into_iter()
             .map(|p| if p == ROOT { n } else { p })
             .collect();
-        let steps = order.iter().map(|&i| [i, parents[i as usize]]).collect();
+        let steps = Steps::new(
+            order.iter().map(|&i| [i, parents[i as usize]]).collect(),
+            parents.len(),
+        );
         Ok(PoseJob {
             node_flags: node_flags.to_vec(),
             parents,
@@ -209,7 +243,7 @@ impl PoseJob {
         &mut self,
         frames: &[HAnimInterpFrame],
         parent: &RwMatrix,
-        out: Option<&mut [RwMatrix]>,
+        mut out: Option<&mut [RwMatrix]>,
     ) -> Result<()> {
         let n = self.parents.len();
         if frames.len() != n || out.as_ref().is_some_and(|o| o.len() != n) {
@@ -225,17 +259,24 @@ impl PoseJob {
         if let Some(slot) = self.world.get_mut(n) {
             *slot = parent.to_affine();
         }
-        crate::cpu::with_avx(
-            #[inline(always)]
-            || match out.and_then(|o| o.get_mut(..n)) {
-                Some(out) => self.pass(frames, |i, w| {
-                    if let Some(o) = out.get_mut(i) {
-                        *o = to_rw(w, flags);
-                    }
-                }),
-                None => self.pass(frames, |_, _| {}),
-            },
-        );
+        #[cfg(target_arch = "x86_64")]
+        if super::pose_avx::pass(
+            &self.steps,
+            &mut self.world,
+            frames,
+            out.as_deref_mut(),
+            flags,
+        ) {
+            return Ok(());
+        }
+        match out {
+            Some(out) => self.pass(frames, |i, w| {
+                if let Some(o) = out.get_mut(i) {
+                    *o = to_rw(w, flags);
+                }
+            }),
+            None => self.pass(frames, |_, _| {}),
+        }
         Ok(())
     }
 
@@ -243,7 +284,7 @@ impl PoseJob {
     #[inline(always)]
     fn pass(&mut self, frames: &[HAnimInterpFrame], mut emit: impl FnMut(usize, &Affine3A)) {
         let world = &mut self.world[..];
-        for &[i, pi] in &self.steps {
+        for &[i, pi] in self.steps.as_slice() {
             let i = i as usize;
             let (Some(p), Some(f)) = (world.get(pi as usize), frames.get(i)) else {
                 continue;

@@ -15,6 +15,8 @@
 
 mod anim;
 mod frame;
+#[cfg(target_arch = "x86_64")]
+mod pose_avx;
 mod stream;
 mod sub;
 mod update;
