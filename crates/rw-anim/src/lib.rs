@@ -9,7 +9,6 @@
 
 pub mod anim;
 pub mod cmpkey;
-mod cpu;
 pub mod hanim;
 pub mod quat;
 pub mod skin;

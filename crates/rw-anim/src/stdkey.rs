@@ -14,7 +14,7 @@ use rw_core::stream::{Reader, Writer};
 use rw_core::types::RwMatrix;
 
 use crate::anim::{
-    AnimRegistry, Animation, InterpFrame, Interpolator, KeyFrame, PrevLinks, Scheme, SchemeInfo,
+    AnimRegistry, InterpFrame, Interpolator, KeyFrame, PrevLinks, Scheme, SchemeInfo,
 };
 use crate::quat;
 
@@ -257,33 +257,8 @@ pub fn register(registry: &mut AnimRegistry) -> Result<()> {
 }
 
 /// `RpHAnimHierarchyStdKeyFrameAddAnimTime` on an interpolator: the optimised forward step for
-/// standard keyframes (keyframe access compiled in, the interpolation loop compiled for AVX
-/// when the CPU has it), with the results of [`Interpolator::add_anim_time`] bit for bit;
-/// other schemes take the general path.
+/// standard keyframes (keyframe access compiled in), with the results of
+/// [`Interpolator::add_anim_time`]; other schemes take the general path.
 pub fn add_anim_time(interp: &mut Interpolator<HAnimInterpFrame>, dt: f32) -> Result<()> {
-    interp.add_anim_time_with::<StdKeyScheme>(dt, |anim, pairs, time, out| {
-        crate::cpu::with_avx(
-            #[inline(always)]
-            || interpolate_pairs(anim, pairs, time, out),
-        )
-    })
-}
-
-/// `interpolate_nodes` of a standard-keyframe animation: [`interpolate`] of every node's
-/// keyframe pair (nodes whose pair is out of range are left alone).
-#[inline(always)]
-fn interpolate_pairs(
-    anim: &Animation<StdKeyScheme>,
-    pairs: &[[u32; 2]],
-    time: f32,
-    out: &mut [HAnimInterpFrame],
-) {
-    for (pair, o) in pairs.iter().zip(out.iter_mut()) {
-        if let (Some(k1), Some(k2)) = (
-            anim.frames.get(pair[0] as usize),
-            anim.frames.get(pair[1] as usize),
-        ) {
-            *o = interpolate(k1, k2, time);
-        }
-    }
+    interp.add_anim_time_as::<StdKeyScheme>(dt)
 }

@@ -1312,11 +1312,12 @@ fn corpus_hanimsub_sub_hierarchy_animations() {
 }
 
 /// The standard-keyframe fast path of `RpHAnimHierarchyAddAnimTime` (keyframe access
-/// compiled in, the interpolation loop compiled for the CPU) gives the general
+/// compiled in, the quick keyframe-pair search) gives the general
 /// `RtAnimInterpolatorAddAnimTime` frames bit for bit: hanim1 × anim0 (56 nodes, the pose
 /// benchmark's case) over two durations in 1/60 s steps, then through an animation switch, a
 /// backwards step and a wrap; and the pose job built on it gives, bit for bit, the matrices
-/// of `RpHAnimKeyFrameApply` + `Hierarchy::update_matrices` at every step.
+/// of `RpHAnimKeyFrameApply` + `Hierarchy::update_matrices` at every step (through the
+/// CPU-specific pass where the CPU has AVX).
 #[test]
 fn std_key_fast_path_is_bit_for_bit_the_general_path() {
     let Some(root) = corpus() else { return };

@@ -382,32 +382,6 @@ impl<F: InterpFrame> Interpolator<F> {
         Ok(())
     }
 
-    /// [`add_anim_time_as`](Self::add_anim_time_as) with the frames of an `Animation<S>`
-    /// interpolated by `interpolate(anim, pairs, time, frames)` instead of
-    /// `interpolate_nodes` (which it must equal bit for bit): a scheme's fast path. Other
-    /// animations take the general path.
-    pub(crate) fn add_anim_time_with<S: Scheme<Frame = F>>(
-        &mut self,
-        dt: f32,
-        interpolate: impl FnOnce(&Animation<S>, &[[u32; 2]], f32, &mut [F]),
-    ) -> Result<()> {
-        check_dt("RtAnimInterpolatorAddAnimTime", dt)?;
-        if dt == 0.0 {
-            return Ok(());
-        }
-        let cb_time = self.anim_callback_time;
-        let anim = self
-            .anim
-            .as_deref()
-            .ok_or_else(|| Error::usage("RtAnimInterpolatorAddAnimTime: no current animation"))?;
-        let (triggered, looped) = match anim.as_any().downcast_ref::<Animation<S>>() {
-            Some(a) => self.state.add_with(a, dt, cb_time, interpolate),
-            None => self.state.add(anim, dt, cb_time),
-        };
-        self.fire(triggered, looped);
-        Ok(())
-    }
-
     /// `RtAnimInterpolatorSubAnimTime(interp, dt)`: plays backward by `dt ≥ 0`; below 0 the
     /// time wraps from the end and the loop callback fires.
     pub fn sub_anim_time(&mut self, dt: f32) -> Result<()> {

@@ -128,20 +128,6 @@ impl<F: InterpFrame> PlayState<F> {
         dt: f32,
         cb_time: f32,
     ) -> (bool, bool) {
-        self.add_with(anim, dt, cb_time, |a, pairs, t, frames| {
-            a.interpolate_nodes(pairs, t, frames)
-        })
-    }
-
-    /// [`PlayState::add`] with `interpolate` standing for the animation's
-    /// `interpolate_nodes` (which it must equal): a scheme's fast path with state of its own.
-    pub(crate) fn add_with<A: ?Sized + PlayableAnimation<F>>(
-        &mut self,
-        anim: &A,
-        dt: f32,
-        cb_time: f32,
-        interpolate: impl FnOnce(&A, &[[u32; 2]], f32, &mut [F]),
-    ) -> (bool, bool) {
         let d = anim.duration();
         let mut t = self.current_time;
         let mut triggered = t < cb_time && t + dt >= cb_time;
@@ -157,7 +143,7 @@ impl<F: InterpFrame> PlayState<F> {
         }
         self.current_time = t;
         self.advance(anim, t);
-        interpolate(anim, &self.pairs, t, &mut self.frames);
+        anim.interpolate_nodes(&self.pairs, t, &mut self.frames);
         (triggered, looped)
     }
 

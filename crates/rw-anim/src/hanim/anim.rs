@@ -54,7 +54,7 @@ use crate::anim::{
     AnimRegistry, Animation, CallbackAction, Interpolator, Operand, PlayableAnimation,
 };
 use crate::cmpkey::CmpKeyScheme;
-use crate::stdkey::HAnimInterpFrame;
+use crate::stdkey::{HAnimInterpFrame, StdKeyScheme};
 
 /// The interpolator type of RpHAnim (`RpHAnimHierarchy` `currentAnim`): an `RtAnimInterpolator`
 /// of `RpHAnimInterpFrame`s, which both the standard and the compressed scheme produce.
@@ -70,7 +70,9 @@ const ROOT: u32 = u32::MAX;
 /// The parent of every node is worked out once, from the push/pop flags, when the job is
 /// made (the matrix stack walk of R-HT-2, so the results are those of the stack), and so is
 /// an order of the nodes by depth, which puts nodes that do not depend on each other side by
-/// side. A pose then is one pass over the nodes into a buffer the job owns (no allocation),
+/// side. A pose then is one pass over the nodes into a buffer the job owns (no allocation;
+/// on x86-64 CPUs with AVX, detected at run time, the pass works on two matrix rows per
+/// 256-bit instruction with the same operations per element),
 /// the parent's matrix read by index (the initial parent sits after the nodes), each local
 /// rotation computed as three vectors (diagonal, sums and differences of the off-diagonal
 /// products) and multiplied with SIMD rows. The arithmetic is RenderWare's
@@ -453,7 +455,7 @@ impl HierarchyAnim {
         if compressed {
             self.interp.add_anim_time_as::<CmpKeyScheme>(dt)
         } else {
-            crate::stdkey::add_anim_time(&mut self.interp, dt)
+            self.interp.add_anim_time_as::<StdKeyScheme>(dt)
         }
     }
 

@@ -44,6 +44,16 @@ pub(super) fn pass(
     true
 }
 
+/// Whether `RwMatrix` is laid out as RenderWare's 52 bytes without padding: `right, up, at,
+/// pos` (three floats each), then `flags` — then a world matrix is written as three 16-byte
+/// rows of floats and the flags instead of four 12-byte vectors.
+const PACKED_RW_MATRIX: bool = std::mem::offset_of!(RwMatrix, right) == 0
+    && std::mem::offset_of!(RwMatrix, up) == 12
+    && std::mem::offset_of!(RwMatrix, at) == 24
+    && std::mem::offset_of!(RwMatrix, pos) == 36
+    && std::mem::offset_of!(RwMatrix, flags) == 48
+    && std::mem::size_of::<RwMatrix>() == 52;
+
 /// The pass; the caller has checked [`pass`]'s conditions.
 #[target_feature(enable = "avx")]
 unsafe fn pass_avx(
@@ -54,34 +64,56 @@ unsafe fn pass_avx(
     flags: u32,
 ) {
     match out {
-        Some(out) => steps_avx(steps, world, frames, |i, w| {
-            *out.get_unchecked_mut(i) = super::anim::to_rw(w, flags);
+        Some(out) if PACKED_RW_MATRIX => steps_avx(steps, world, frames, |i, a, b| {
+            let o = out.get_unchecked_mut(i);
+            let (r, u) = (_mm256_castps256_ps128(a), _mm256_extractf128_ps::<1>(a));
+            let (at, p) = (_mm256_castps256_ps128(b), _mm256_extractf128_ps::<1>(b));
+            // (r.x r.y r.z u.x), (u.y u.z at.x at.y), (at.z p.x p.y p.z).
+            let v0 = _mm_blend_ps::<0b1000>(r, _mm_permute_ps::<0x00>(u));
+            let v1 = _mm_shuffle_ps::<0b01_00_10_01>(u, at);
+            let t = _mm_shuffle_ps::<0b00_00_10_10>(at, p);
+            let v2 = _mm_shuffle_ps::<0b10_01_10_00>(t, p);
+            let f = o as *mut RwMatrix as *mut f32;
+            _mm_storeu_ps(f, v0);
+            _mm_storeu_ps(f.add(4), v1);
+            _mm_storeu_ps(f.add(8), v2);
+            o.flags = flags;
         }),
-        None => steps_avx(steps, world, frames, |_, _| {}),
+        Some(out) => steps_avx(steps, world, frames, |i, a, b| {
+            *out.get_unchecked_mut(i) = super::anim::to_rw(&affine(a, b), flags);
+        }),
+        None => steps_avx(steps, world, frames, |_, _, _| {}),
     }
 }
 
+/// The `Affine3A` of `(right | up)` and `(at | pos)`.
+#[inline]
+#[target_feature(enable = "avx")]
+unsafe fn affine(a: __m256, b: __m256) -> Affine3A {
+    Affine3A {
+        matrix3: Mat3A::from_cols(
+            Vec3A::from(_mm256_castps256_ps128(a)),
+            Vec3A::from(_mm256_extractf128_ps::<1>(a)),
+            Vec3A::from(_mm256_castps256_ps128(b)),
+        ),
+        translation: Vec3A::from(_mm256_extractf128_ps::<1>(b)),
+    }
+}
+
+/// The loop: `emit(node, (right | up), (at | pos))` for each world matrix.
 #[inline]
 #[target_feature(enable = "avx")]
 unsafe fn steps_avx(
     steps: &[[u32; 2]],
     world: &mut [Affine3A],
     frames: &[HAnimInterpFrame],
-    mut emit: impl FnMut(usize, &Affine3A),
+    mut emit: impl FnMut(usize, __m256, __m256),
 ) {
     let world = world.as_mut_ptr();
     for &[i, pi] in steps {
         let i = i as usize;
         let (a, b) = compose(&*world.add(pi as usize), frames.get_unchecked(i));
-        let w = Affine3A {
-            matrix3: Mat3A::from_cols(
-                Vec3A::from(_mm256_castps256_ps128(a)),
-                Vec3A::from(_mm256_extractf128_ps::<1>(a)),
-                Vec3A::from(_mm256_castps256_ps128(b)),
-            ),
-            translation: Vec3A::from(_mm256_extractf128_ps::<1>(b)),
-        };
-        emit(i, &w);
+        emit(i, a, b);
         // `Affine3A` is `repr(C)`: the rows x, y, z, translation, 16 bytes each.
         let p = world.add(i) as *mut f32;
         _mm256_storeu_ps(p, a);
