@@ -1,6 +1,8 @@
 //! CPU skinning throughput (`RpSkin`'s generic matrix blend): 1 M vertices with four weights
-//! each, positions and normals, 64 bones, one core. Measures [`SkinningJob::run`] against the
-//! plain scalar loop [`SkinningJob::run_scalar`] in the same run and prints the ratio.
+//! each, positions and normals, 64 bones, one core. Measures [`SkinningJob::run`] (the
+//! AVX2 + FMA kernel where the CPU has them) against the portable SSE2 path
+//! [`SkinningJob::run_portable`] and the plain scalar loop [`SkinningJob::run_scalar`] in the
+//! same run and prints the ratios.
 //!
 //! `CARGO_TARGET_DIR=/work/target-skin cargo bench -p rw-anim --bench skinning`
 
@@ -119,6 +121,10 @@ fn main() {
         b.iter(|| job(&d, &mut op, &mut on).run().unwrap());
         black_box(&op);
     });
+    g.bench_function("SkinningJob::run_portable", |b| {
+        b.iter(|| job(&d, &mut op, &mut on).run_portable().unwrap());
+        black_box(&op);
+    });
     g.bench_function("SkinningJob::run_scalar", |b| {
         b.iter(|| job(&d, &mut op, &mut on).run_scalar().unwrap());
         black_box(&op);
@@ -128,13 +134,17 @@ fn main() {
 
     // The ratio, from one more timing of each in this run.
     let fast = best(15, || job(&d, &mut op, &mut on).run().unwrap());
+    let portable = best(15, || job(&d, &mut op, &mut on).run_portable().unwrap());
     let scalar = best(15, || job(&d, &mut op, &mut on).run_scalar().unwrap());
     let mvs = |s: f64| VERTICES as f64 / s / 1e6;
     println!(
-        "skinning summary: run {:.1} M vertices/s, run_scalar {:.1} M vertices/s, ratio {:.2}x \
-         (target >= 166 M vertices/s)",
+        "skinning summary: run {:.1} M vertices/s, run_portable {:.1} M vertices/s, run_scalar \
+         {:.1} M vertices/s; run/scalar {:.2}x, run/portable {:.2}x (target >= 166 M \
+         vertices/s)",
         mvs(fast),
+        mvs(portable),
         mvs(scalar),
-        scalar / fast
+        scalar / fast,
+        portable / fast
     );
 }
