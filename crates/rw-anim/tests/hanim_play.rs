@@ -692,7 +692,8 @@ fn rand_quat(a: f32, b: f32, c: f32, d: f32) -> Quat {
 
 proptest! {
     /// The pose job equals the matrix stack walk (`local_to_world` on `RpHAnimKeyFrameApply`'s
-    /// local matrices) bit for bit on random trees and rotations, from any initial parent.
+    /// local matrices) bit for bit on random trees and rotations, from any initial parent; its
+    /// CPU-specific pass (AVX) and its portable pass agree bit for bit.
     #[test]
     fn pose_job_equals_the_matrix_stack(
         parents in proptest::collection::vec(0usize..1000, 1..40),
@@ -725,8 +726,12 @@ proptest! {
         let mut job = PoseJob::new(&f).unwrap();
         let mut got = vec![RwMatrix::IDENTITY; n];
         job.run(&frames, &initial, Some(&mut got)).unwrap();
+        let mut portable = vec![RwMatrix::IDENTITY; n];
+        PoseJob::new(&f).unwrap().run_portable(&frames, &initial, Some(&mut portable)).unwrap();
+        let bits = |m: &RwMatrix| rows(m).map(|v| v.to_array().map(f32::to_bits));
         for i in 0..n {
             prop_assert_eq!(rows(&got[i]), rows(&want[i]));
+            prop_assert_eq!(bits(&got[i]), bits(&portable[i]), "CPU-specific and portable pass");
             prop_assert_eq!(job.world_matrix(i).map(|m| rows(&m)), Some(rows(&want[i])));
             prop_assert_eq!(job.parent(i), if par[i] < 0 { None } else { Some(par[i] as usize) });
         }
@@ -1357,9 +1362,21 @@ fn std_key_fast_path_is_bit_for_bit_the_general_path() {
         );
         assert_eq!(bits(play.frames()), bits(reference.frames()), "step {s}");
         job.run(play.frames(), &parent, Some(&mut out)).unwrap();
+        let world: Vec<_> = job.world().to_vec();
         let locals: Vec<RwMatrix> = play.frames().iter().map(stdkey::apply).collect();
         hanim::local_to_world(&flags_of, &locals, &parent, &mut want).unwrap();
-        for (a, b) in out.iter().zip(&want) {
+        // The portable pass (what CPUs without AVX run) gives the same bits.
+        let mut portable = vec![RwMatrix::IDENTITY; n];
+        job.run_portable(play.frames(), &parent, Some(&mut portable))
+            .unwrap();
+        assert_eq!(job.world(), &world[..], "step {s}");
+        for ((a, b), c) in out.iter().zip(&want).zip(&portable) {
+            assert_eq!(a.flags, c.flags);
+            assert_eq!(
+                rows(a).map(|v| v.to_array().map(f32::to_bits)),
+                rows(c).map(|v| v.to_array().map(f32::to_bits)),
+                "step {s}"
+            );
             assert_eq!(
                 rows(a).map(|v| v.to_array().map(f32::to_bits)),
                 rows(b).map(|v| v.to_array().map(f32::to_bits)),

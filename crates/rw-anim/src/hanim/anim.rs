@@ -241,11 +241,34 @@ impl PoseJob {
     /// parent matrix `parent`. The results stay in the job ([`PoseJob::world_matrix`],
     /// [`PoseJob::world`]) and are also written to `out` if given. Errors, before anything
     /// changes: `frames` or `out` of another length than the nodes.
+    ///
+    /// On x86-64 CPUs with AVX (detected at run time) the pass runs in 256-bit lanes, with the
+    /// results of [`PoseJob::run_portable`] bit for bit.
     pub fn run(
         &mut self,
         frames: &[HAnimInterpFrame],
         parent: &RwMatrix,
+        out: Option<&mut [RwMatrix]>,
+    ) -> Result<()> {
+        self.run_with(frames, parent, out, true)
+    }
+
+    /// [`PoseJob::run`] without the CPU-specific pass: what CPUs without AVX run.
+    pub fn run_portable(
+        &mut self,
+        frames: &[HAnimInterpFrame],
+        parent: &RwMatrix,
+        out: Option<&mut [RwMatrix]>,
+    ) -> Result<()> {
+        self.run_with(frames, parent, out, false)
+    }
+
+    fn run_with(
+        &mut self,
+        frames: &[HAnimInterpFrame],
+        parent: &RwMatrix,
         mut out: Option<&mut [RwMatrix]>,
+        cpu_specific: bool,
     ) -> Result<()> {
         let n = self.parents.len();
         if frames.len() != n || out.as_ref().is_some_and(|o| o.len() != n) {
@@ -262,15 +285,19 @@ impl PoseJob {
             *slot = parent.to_affine();
         }
         #[cfg(target_arch = "x86_64")]
-        if super::pose_avx::pass(
-            &self.steps,
-            &mut self.world,
-            frames,
-            out.as_deref_mut(),
-            flags,
-        ) {
+        if cpu_specific
+            && super::pose_avx::pass(
+                &self.steps,
+                &mut self.world,
+                frames,
+                out.as_deref_mut(),
+                flags,
+            )
+        {
             return Ok(());
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = cpu_specific;
         match out {
             Some(out) => self.pass(frames, |i, w| {
                 if let Some(o) = out.get_mut(i) {
