@@ -263,6 +263,41 @@ unsafe fn normalised(n: __m128, inv: __m128, ok: __m128) -> __m128 {
     _mm_and_ps(_mm_mul_ps(n, inv), ok)
 }
 
+/// Normalises four unnormalised normals (as glam's `normalize_or_zero`) and stores them at
+/// `on` (16-byte stores, in order).
+#[inline(always)]
+unsafe fn normalise_group(on: *mut V3d, n: [__m128; 4]) {
+    let [n0, n1, n2, n3] = n;
+    // The four normals as x, y, z rows; 1/√(n·n) for the four at once; back.
+    let t0 = _mm_unpacklo_ps(n0, n1); // x0 x1 y0 y1
+    let t1 = _mm_unpacklo_ps(n2, n3); // x2 x3 y2 y3
+    let t2 = _mm_unpackhi_ps(n0, n1); // z0 z1 . .
+    let t3 = _mm_unpackhi_ps(n2, n3); // z2 z3 . .
+    let x = _mm_movelh_ps(t0, t1);
+    let y = _mm_movehl_ps(t1, t0);
+    let z = _mm_movelh_ps(t2, t3);
+    let d = _mm_fmadd_ps(z, z, _mm_fmadd_ps(y, y, _mm_mul_ps(x, x)));
+    let inv = _mm_div_ps(_mm_set1_ps(1.0), _mm_sqrt_ps(d));
+    let ok = _mm_and_ps(
+        _mm_cmplt_ps(_mm_setzero_ps(), inv),
+        _mm_cmplt_ps(inv, _mm_set1_ps(f32::INFINITY)),
+    );
+    let (x, y, z) = (
+        _mm_and_ps(_mm_mul_ps(x, inv), ok),
+        _mm_and_ps(_mm_mul_ps(y, inv), ok),
+        _mm_and_ps(_mm_mul_ps(z, inv), ok),
+    );
+    let xy0 = _mm_unpacklo_ps(x, y); // x0 y0 x1 y1
+    let xy1 = _mm_unpackhi_ps(x, y); // x2 y2 x3 y3
+    let z0 = _mm_unpacklo_ps(z, _mm_setzero_ps()); // z0 0 z1 0
+    let z1 = _mm_unpackhi_ps(z, _mm_setzero_ps()); // z2 0 z3 0
+    let st = |k: usize, x: __m128| _mm_storeu_ps(on.add(k) as *mut f32, x);
+    st(0, _mm_movelh_ps(xy0, z0));
+    st(1, _mm_movehl_ps(z0, xy0));
+    st(2, _mm_movelh_ps(xy1, z1));
+    st(3, _mm_movehl_ps(z1, xy1));
+}
+
 /// The loop over `count` vertices. `pn` holds the normals (or anything readable when
 /// `on` is null: positions only). Every pointer must be valid for `count` elements plus 4
 /// bytes.
@@ -290,6 +325,9 @@ unsafe fn kernel(
     let inf = _mm_set1_ps(f32::INFINITY);
     let mut i = 0;
     if !on.is_null() {
+        // Software-pipelined: each group's normals are normalised and stored while the next
+        // group is blended, so the square root and division overlap that work.
+        let mut pending: Option<(usize, [__m128; 4])> = None;
         while i + GROUP <= count {
             let mut v = |k: usize| {
                 vertex(
@@ -301,36 +339,15 @@ unsafe fn kernel(
                     op.add(i + k),
                 )
             };
-            let n0 = v(0);
-            let n1 = v(1);
-            let n2 = v(2);
-            let n3 = v(3);
-            // The four normals as x, y, z rows; 1/√(n·n) for the four at once; back.
-            let t0 = _mm_unpacklo_ps(n0, n1); // x0 x1 y0 y1
-            let t1 = _mm_unpacklo_ps(n2, n3); // x2 x3 y2 y3
-            let t2 = _mm_unpackhi_ps(n0, n1); // z0 z1 . .
-            let t3 = _mm_unpackhi_ps(n2, n3); // z2 z3 . .
-            let x = _mm_movelh_ps(t0, t1);
-            let y = _mm_movehl_ps(t1, t0);
-            let z = _mm_movelh_ps(t2, t3);
-            let d = _mm_fmadd_ps(z, z, _mm_fmadd_ps(y, y, _mm_mul_ps(x, x)));
-            let inv = _mm_div_ps(one, _mm_sqrt_ps(d));
-            let ok = _mm_and_ps(_mm_cmplt_ps(_mm_setzero_ps(), inv), _mm_cmplt_ps(inv, inf));
-            let (x, y, z) = (
-                _mm_and_ps(_mm_mul_ps(x, inv), ok),
-                _mm_and_ps(_mm_mul_ps(y, inv), ok),
-                _mm_and_ps(_mm_mul_ps(z, inv), ok),
-            );
-            let xy0 = _mm_unpacklo_ps(x, y); // x0 y0 x1 y1
-            let xy1 = _mm_unpackhi_ps(x, y); // x2 y2 x3 y3
-            let z0 = _mm_unpacklo_ps(z, _mm_setzero_ps()); // z0 0 z1 0
-            let z1 = _mm_unpackhi_ps(z, _mm_setzero_ps()); // z2 0 z3 0
-            let st = |k: usize, x: __m128| _mm_storeu_ps(on.add(i + k) as *mut f32, x);
-            st(0, _mm_movelh_ps(xy0, z0));
-            st(1, _mm_movehl_ps(z0, xy0));
-            st(2, _mm_movelh_ps(xy1, z1));
-            st(3, _mm_movehl_ps(z1, xy1));
+            let group = [v(0), v(1), v(2), v(3)];
+            if let Some((j, n)) = pending {
+                normalise_group(on.add(j), n);
+            }
+            pending = Some((i, group));
             i += GROUP;
+        }
+        if let Some((j, n)) = pending {
+            normalise_group(on.add(j), n);
         }
     }
     while i < count {
