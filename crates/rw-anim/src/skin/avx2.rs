@@ -1,16 +1,19 @@
 //! The AVX2 + FMA kernel of [`super::SkinningJob::run`] (RpSkin's generic matrix blend),
 //! chosen at run time when the CPU has both; [`super::job`] keeps the portable path.
 //!
-//! Per vertex, in 256-bit lanes: the weight slots after the first zero weight are masked
-//! off and their bones replaced by a zero matrix ([`ZERO_BONE`], R-SK-2), the four weighted
-//! bone matrices are summed as two 8-lane halves `(right, up)` and `(at, pos)` (two FMAs a
-//! bone), then position and normal are transformed together, `(p, n)` lane-broadcast against
-//! `(row, row)` pairs (three FMAs), and the normal is normalised with a square root and a
-//! division (the same `1/√(n·n)` as glam's `normalize_or_zero`).
+//! Per vertex: the four weighted bone matrices are summed as two 8-lane halves
+//! `(right, up)` and `(at, pos)` (two FMAs a bone). A vertex with four non-zero weights loads
+//! its weights and bones straight from memory; any other has the weight slots after its
+//! first zero weight masked off and their bones replaced by a zero matrix ([`ZERO_BONE`],
+//! R-SK-2), without branching on the count. Position and normal are then transformed from
+//! broadcast coordinates (three FMAs each). Normals are normalised four at a time, transposed
+//! to x, y, z rows, with one square root and one division (the same `1/√(n·n)` as glam's
+//! `normalize_or_zero`, zero where that is not finite and positive), and each group of four
+//! is normalised while the next group is blended.
 //!
 //! The loads and stores are 16 bytes wide on 12-byte vectors: they touch the first 4 bytes of
-//! the next element, so the kernel runs on all vertices but the last, and the last goes
-//! through padded copies.
+//! the next element (always written again afterwards), so the kernel runs on all vertices but
+//! the last, and the last goes through padded copies.
 
 #![allow(unsafe_code)]
 
