@@ -5,7 +5,7 @@
 //! skinning (RpSkin), morph-target animation (RpMorph) and delta morphing (RpDMorph), on
 //! rw-core's streams and plugin registry.
 
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod anim;

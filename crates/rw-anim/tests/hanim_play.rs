@@ -692,7 +692,8 @@ fn rand_quat(a: f32, b: f32, c: f32, d: f32) -> Quat {
 
 proptest! {
     /// The pose job equals the matrix stack walk (`local_to_world` on `RpHAnimKeyFrameApply`'s
-    /// local matrices) bit for bit on random trees and rotations, from any initial parent.
+    /// local matrices) bit for bit on random trees and rotations, from any initial parent; its
+    /// CPU-specific pass (AVX) and its portable pass agree bit for bit.
     #[test]
     fn pose_job_equals_the_matrix_stack(
         parents in proptest::collection::vec(0usize..1000, 1..40),
@@ -725,8 +726,12 @@ proptest! {
         let mut job = PoseJob::new(&f).unwrap();
         let mut got = vec![RwMatrix::IDENTITY; n];
         job.run(&frames, &initial, Some(&mut got)).unwrap();
+        let mut portable = vec![RwMatrix::IDENTITY; n];
+        PoseJob::new(&f).unwrap().run_portable(&frames, &initial, Some(&mut portable)).unwrap();
+        let bits = |m: &RwMatrix| rows(m).map(|v| v.to_array().map(f32::to_bits));
         for i in 0..n {
             prop_assert_eq!(rows(&got[i]), rows(&want[i]));
+            prop_assert_eq!(bits(&got[i]), bits(&portable[i]), "CPU-specific and portable pass");
             prop_assert_eq!(job.world_matrix(i).map(|m| rows(&m)), Some(rows(&want[i])));
             prop_assert_eq!(job.parent(i), if par[i] < 0 { None } else { Some(par[i] as usize) });
         }
@@ -1309,4 +1314,89 @@ fn corpus_hanimsub_sub_hierarchy_animations() {
             }
         }
     }
+}
+
+/// The standard-keyframe fast path of `RpHAnimHierarchyAddAnimTime` (keyframe access
+/// compiled in, the quick keyframe-pair search) gives the general
+/// `RtAnimInterpolatorAddAnimTime` frames bit for bit: hanim1 × anim0 (56 nodes, the pose
+/// benchmark's case) over two durations in 1/60 s steps, then through an animation switch, a
+/// backwards step and a wrap; and the pose job built on it gives, bit for bit, the matrices
+/// of `RpHAnimKeyFrameApply` + `Hierarchy::update_matrices` at every step (through the
+/// CPU-specific pass where the CPU has AVX).
+#[test]
+fn std_key_fast_path_is_bit_for_bit_the_general_path() {
+    let Some(root) = corpus() else { return };
+    let e = engine();
+    let mut r = rig(&root, "rwsdk37/examples/hanim1/models/clump.dff", &e);
+    let a0: Arc<dyn PlayableAnimation<HAnimInterpFrame>> =
+        read_anim(&root, "rwsdk37/examples/hanim1/models/anim0.anm")
+            .into_playable()
+            .unwrap();
+    let a1: Arc<dyn PlayableAnimation<HAnimInterpFrame>> =
+        read_anim(&root, "rwsdk37/examples/hanim1/models/anim1.anm")
+            .into_playable()
+            .unwrap();
+    let n = r.h.num_nodes();
+    assert_eq!(n, 56);
+    let mut play = HierarchyAnim::new(&r.h).unwrap();
+    play.set_current_anim(a0.clone()).unwrap();
+    let mut reference = Interpolator::<HAnimInterpFrame>::new(n, 36);
+    reference.set_current_anim(a0.clone()).unwrap();
+    let bits = |f: &[HAnimInterpFrame]| -> Vec<[u32; 7]> {
+        f.iter()
+            .map(|f| [f.q.x, f.q.y, f.q.z, f.q.w, f.t.x, f.t.y, f.t.z].map(f32::to_bits))
+            .collect()
+    };
+    let mut job = PoseJob::for_hierarchy(&r.h).unwrap();
+    let parent = t(1.0, -2.0, 3.0);
+    let mut out = vec![RwMatrix::IDENTITY; n];
+    let mut want = vec![RwMatrix::IDENTITY; n];
+    let flags_of: Vec<u32> = r.h.nodes().iter().map(|n| n.flags).collect();
+    let steps = (2.0 * a0.duration() * 60.0) as usize + 3;
+    for s in 0..steps {
+        play.add_anim_time(1.0 / 60.0).unwrap();
+        reference.add_anim_time(1.0 / 60.0).unwrap();
+        assert_eq!(
+            play.current_time().to_bits(),
+            reference.current_time().to_bits()
+        );
+        assert_eq!(bits(play.frames()), bits(reference.frames()), "step {s}");
+        job.run(play.frames(), &parent, Some(&mut out)).unwrap();
+        let world: Vec<_> = job.world().to_vec();
+        let locals: Vec<RwMatrix> = play.frames().iter().map(stdkey::apply).collect();
+        hanim::local_to_world(&flags_of, &locals, &parent, &mut want).unwrap();
+        // The portable pass (what CPUs without AVX run) gives the same bits.
+        let mut portable = vec![RwMatrix::IDENTITY; n];
+        job.run_portable(play.frames(), &parent, Some(&mut portable))
+            .unwrap();
+        assert_eq!(job.world(), &world[..], "step {s}");
+        for ((a, b), c) in out.iter().zip(&want).zip(&portable) {
+            assert_eq!(a.flags, c.flags);
+            assert_eq!(
+                rows(a).map(|v| v.to_array().map(f32::to_bits)),
+                rows(c).map(|v| v.to_array().map(f32::to_bits)),
+                "step {s}"
+            );
+            assert_eq!(
+                rows(a).map(|v| v.to_array().map(f32::to_bits)),
+                rows(b).map(|v| v.to_array().map(f32::to_bits)),
+                "step {s}"
+            );
+        }
+    }
+    // Another animation, a step back, a wrap forward.
+    play.set_current_anim(a1.clone()).unwrap();
+    reference.set_current_anim(a1).unwrap();
+    for (back, dt) in [(false, 0.4), (true, 0.25), (false, 0.1), (false, 5.0)] {
+        if back {
+            play.sub_anim_time(dt).unwrap();
+            reference.sub_anim_time(dt).unwrap();
+        } else {
+            play.add_anim_time(dt).unwrap();
+            reference.add_anim_time(dt).unwrap();
+        }
+        assert_eq!(bits(play.frames()), bits(reference.frames()));
+    }
+    r.update(&mut play);
+    assert!(r.h.matrix_array().unwrap().iter().all(finite));
 }

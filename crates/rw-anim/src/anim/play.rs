@@ -105,8 +105,14 @@ impl<F: InterpFrame> PlayState<F> {
             } else {
                 self.last_node + 1
             };
-            let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
-                break;
+            // Most often the very node searched first (keyframes alternate between nodes).
+            let m = if self.pairs.get(start).is_some_and(|q| q[1] == p) {
+                start
+            } else {
+                let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
+                    break;
+                };
+                m
             };
             self.pairs[m] = [p, next as u32];
             self.last_node = m;

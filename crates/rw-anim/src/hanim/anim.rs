@@ -70,7 +70,9 @@ const ROOT: u32 = u32::MAX;
 /// The parent of every node is worked out once, from the push/pop flags, when the job is
 /// made (the matrix stack walk of R-HT-2, so the results are those of the stack), and so is
 /// an order of the nodes by depth, which puts nodes that do not depend on each other side by
-/// side. A pose then is one pass over the nodes into a buffer the job owns (no allocation),
+/// side. A pose then is one pass over the nodes into a buffer the job owns (no allocation;
+/// on x86-64 CPUs with AVX, detected at run time, the pass works on two matrix rows per
+/// 256-bit instruction with the same operations per element),
 /// the parent's matrix read by index (the initial parent sits after the nodes), each local
 /// rotation computed as three vectors (diagonal, sums and differences of the off-diagonal
 /// products) and multiplied with SIMD rows. The arithmetic is RenderWare's
@@ -86,9 +88,42 @@ pub struct PoseJob {
     parents: Vec<u32>,
     /// The nodes by depth (then index): every parent before its children, and the nodes of
     /// one depth — independent of each other — side by side.
-    order: Vec<u32>,
+    /// `[node, parent slot]` in that order (the parent slot of a root is the initial
+    /// parent's, after the nodes).
+    steps: Steps,
     world: Vec<Affine3A>,
     world_flags: u32,
+}
+
+/// The steps of a [`PoseJob`] pass, `[node, parent slot]`, checked when made: every node
+/// is below `n` and every parent slot at most `n` (slot `n` holds the initial parent).
+#[derive(Debug, Clone)]
+pub(super) struct Steps {
+    steps: Vec<[u32; 2]>,
+    n: usize,
+}
+
+impl Steps {
+    /// The steps, or none if one is out of range (which [`PoseJob::new`] never makes).
+    fn new(steps: Vec<[u32; 2]>, n: usize) -> Steps {
+        let ok = steps
+            .iter()
+            .all(|&[i, p]| (i as usize) < n && (p as usize) <= n);
+        Steps {
+            steps: if ok { steps } else { Vec::new() },
+            n,
+        }
+    }
+
+    /// The steps; each `[node, parent]` has `node < n` and `parent ≤ n`.
+    pub(super) fn as_slice(&self) -> &[[u32; 2]] {
+        &self.steps
+    }
+
+    /// The node count.
+    pub(super) fn n(&self) -> usize {
+        self.n
+    }
 }
 
 /// `local × parent` for one node: the local rotation of `RtQuatUnitConvertToMatrix` (its nine
@@ -130,7 +165,7 @@ fn compose(parent: &Affine3A, f: &HAnimInterpFrame) -> Affine3A {
 }
 
 #[inline(always)]
-fn to_rw(a: &Affine3A, flags: u32) -> RwMatrix {
+pub(super) fn to_rw(a: &Affine3A, flags: u32) -> RwMatrix {
     RwMatrix {
         right: a.matrix3.x_axis.into(),
         up: a.matrix3.y_axis.into(),
@@ -158,14 +193,18 @@ impl PoseJob {
         let mut order: Vec<u32> = (0..parents.len() as u32).collect();
         order.sort_by_key(|&i| (depth[i as usize], i));
         let n = parents.len() as u32;
-        let parents = parents
+        let parents: Vec<u32> = parents
             .into_iter()
             .map(|p| if p == ROOT { n } else { p })
             .collect();
+        let steps = Steps::new(
+            order.iter().map(|&i| [i, parents[i as usize]]).collect(),
+            parents.len(),
+        );
         Ok(PoseJob {
             node_flags: node_flags.to_vec(),
             parents,
-            order,
+            steps,
             world: vec![Affine3A::IDENTITY; node_flags.len() + 1],
             world_flags: MATRIX_TYPE_ORTHONORMAL,
         })
@@ -202,11 +241,34 @@ impl PoseJob {
     /// parent matrix `parent`. The results stay in the job ([`PoseJob::world_matrix`],
     /// [`PoseJob::world`]) and are also written to `out` if given. Errors, before anything
     /// changes: `frames` or `out` of another length than the nodes.
+    ///
+    /// On x86-64 CPUs with AVX (detected at run time) the pass runs in 256-bit lanes, with the
+    /// results of [`PoseJob::run_portable`] bit for bit.
     pub fn run(
         &mut self,
         frames: &[HAnimInterpFrame],
         parent: &RwMatrix,
         out: Option<&mut [RwMatrix]>,
+    ) -> Result<()> {
+        self.run_with(frames, parent, out, true)
+    }
+
+    /// [`PoseJob::run`] without the CPU-specific pass: what CPUs without AVX run.
+    pub fn run_portable(
+        &mut self,
+        frames: &[HAnimInterpFrame],
+        parent: &RwMatrix,
+        out: Option<&mut [RwMatrix]>,
+    ) -> Result<()> {
+        self.run_with(frames, parent, out, false)
+    }
+
+    fn run_with(
+        &mut self,
+        frames: &[HAnimInterpFrame],
+        parent: &RwMatrix,
+        mut out: Option<&mut [RwMatrix]>,
+        cpu_specific: bool,
     ) -> Result<()> {
         let n = self.parents.len();
         if frames.len() != n || out.as_ref().is_some_and(|o| o.len() != n) {
@@ -222,6 +284,20 @@ impl PoseJob {
         if let Some(slot) = self.world.get_mut(n) {
             *slot = parent.to_affine();
         }
+        #[cfg(target_arch = "x86_64")]
+        if cpu_specific
+            && super::pose_avx::pass(
+                &self.steps,
+                &mut self.world,
+                frames,
+                out.as_deref_mut(),
+                flags,
+            )
+        {
+            return Ok(());
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = cpu_specific;
         match out {
             Some(out) => self.pass(frames, |i, w| {
                 if let Some(o) = out.get_mut(i) {
@@ -237,12 +313,9 @@ impl PoseJob {
     #[inline(always)]
     fn pass(&mut self, frames: &[HAnimInterpFrame], mut emit: impl FnMut(usize, &Affine3A)) {
         let world = &mut self.world[..];
-        for &i in &self.order {
+        for &[i, pi] in self.steps.as_slice() {
             let i = i as usize;
-            let (Some(&pi), Some(f)) = (self.parents.get(i), frames.get(i)) else {
-                continue;
-            };
-            let Some(p) = world.get(pi as usize) else {
+            let (Some(p), Some(f)) = (world.get(pi as usize), frames.get(i)) else {
                 continue;
             };
             let w = compose(p, f);
