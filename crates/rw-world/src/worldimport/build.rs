@@ -81,20 +81,37 @@ enum Limits {
     Unlimited,
 }
 
-/// f32 rounded down / up after an f64 computation (outward rounding of cut values).
-fn f32_down(x: f64) -> f32 {
+/// The next f32 towards −∞ (finite input).
+fn step_down(f: f32) -> f32 {
+    if f == 0.0 {
+        -f32::from_bits(1)
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() - 1)
+    } else {
+        f32::from_bits(f.to_bits() + 1)
+    }
+}
+
+/// The next f32 towards +∞ (finite input).
+fn step_up(f: f32) -> f32 {
+    -step_down(-f)
+}
+
+/// `x` rounded down to f32 (outward rounding of low cut values, RwDefault step 1).
+pub(crate) fn f32_round_down(x: f64) -> f32 {
     let f = x as f32;
     if f64::from(f) > x {
-        f.next_down()
+        step_down(f)
     } else {
         f
     }
 }
 
-fn f32_up(x: f64) -> f32 {
+/// `x` rounded up to f32 (outward rounding of high and gap cut values).
+pub(crate) fn f32_round_up(x: f64) -> f32 {
     let f = x as f32;
     if f64::from(f) < x {
-        f.next_up()
+        step_up(f)
     } else {
         f
     }
@@ -920,11 +937,11 @@ impl Geo<'_> {
                 continue;
             }
             let lo = (f64::from(tight.inf[a]) - f64::from(b.inf[a])) / e;
-            cuts.push((lo, a, 0, f32_down(f64::from(tight.inf[a]) - PLANE_EPSILON)));
+            cuts.push((lo, a, 0, f32_round_down(f64::from(tight.inf[a]) - PLANE_EPSILON)));
             let hi = (f64::from(b.sup[a]) - f64::from(tight.sup[a])) / e;
-            cuts.push((hi, a, 1, f32_up(f64::from(tight.sup[a]) + PLANE_EPSILON)));
+            cuts.push((hi, a, 1, f32_round_up(f64::from(tight.sup[a]) + PLANE_EPSILON)));
             if let Some((lower_max, width)) = widest_gap(&ext.min[a], &ext.max[a]) {
-                cuts.push((width / e, a, 2, f32_up(f64::from(lower_max) + PLANE_EPSILON)));
+                cuts.push((width / e, a, 2, f32_round_up(f64::from(lower_max) + PLANE_EPSILON)));
             }
         }
         cuts.retain(|c| c.0 >= CULL_MIN_FRACTION);
