@@ -1339,7 +1339,7 @@ fn calc_normals_recomputes() {
 #[test]
 fn import_from_corpus_clump() {
     let Some(root) = rw_corpus::root() else { return };
-    let rel = "rwsdk37/examples/collis2/models/ball.dff";
+    let rel = "rwsdk37/examples/lightmap/models/vase.dff";
     let path = root.join(rel);
     if !path.exists() {
         return;

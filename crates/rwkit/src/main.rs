@@ -12,6 +12,7 @@ mod convert;
 mod export;
 mod info;
 mod pose;
+mod world;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
 #[derive(Parser)]
@@ -65,6 +66,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Build BSP worlds (RtWorldImport) and measure them: `world build`, `world stats`.
+    World {
+        #[command(subcommand)]
+        command: world::WorldCommand,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -90,6 +96,7 @@ fn main() -> ExitCode {
             time,
             json,
         } => pose::run(&clump, &anim, time, json),
+        Command::World { command } => world::run(command),
         Command::Convert {
             input,
             output,
