@@ -15,7 +15,7 @@ use rw_world::worldimport::stats::measure;
 use rw_world::worldimport::validate::{flatten, validate, validate_with, within_ulps};
 use rw_world::worldimport::{
     build_world, create_world, input, BuildOptions, BuiltWorld, ImportError, ImportParams,
-    ImportTriangle, ImportVertex, ImportWorld, ProgressMessage, Scheme, VertSource, WorldFlags,
+    ImportHooks, ImportTriangle, ImportVertex, ImportWorld, ProgressMessage, Scheme, VertSource, WorldFlags,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -113,7 +113,7 @@ fn build_scheme(imp: &ImportWorld, p: &ImportParams, scheme: Scheme) -> BuiltWor
         p,
         BuildOptions {
             scheme,
-            progress: None,
+            ..BuildOptions::default()
         },
     )
     .expect("build");
@@ -523,6 +523,53 @@ fn wi_t8_no_overlap_splits() {
         }
     }
     assert_eq!(interp, 16, "two new vertices per split triangle (4), in each of two sectors");
+    // §1.5 hooks: split once per piece, interp once per new vertex, sectorSet… once per
+    // output vertex and triangle.
+    #[derive(Default)]
+    struct Rec {
+        split: Vec<Option<u32>>,
+        interp: usize,
+        verts: usize,
+        tris: Vec<(Option<u32>, usize, usize)>,
+    }
+    impl ImportHooks for Rec {
+        fn interp(&mut self, _: Option<u32>, _: Option<u32>, d: f32) -> Option<u32> {
+            assert!(d > 0.0 && d < 1.0);
+            self.interp += 1;
+            Some(7)
+        }
+        fn split(&mut self, src: Option<u32>) -> Option<u32> {
+            self.split.push(src);
+            src.map(|x| x + 1000)
+        }
+        fn sector_set_vertex_userdata(&mut self, _: Option<u32>, _: usize, _: usize) {
+            self.verts += 1;
+        }
+        fn sector_set_polygon_userdata(&mut self, ud: Option<u32>, s: usize, i: usize) {
+            self.tris.push((ud, s, i));
+        }
+    }
+    let mut imp_ud = imp.clone();
+    for (i, t) in imp_ud.triangles.iter_mut().enumerate() {
+        t.user_data = Some(i as u32);
+    }
+    let mut rec = Rec::default();
+    let b2 = build_world(
+        &imp_ud,
+        &p,
+        BuildOptions {
+            scheme: guide(world_box_of(&imp), &[(Axis::X, 0.0)]),
+            progress: None,
+            hooks: Some(&mut rec),
+        },
+    )
+    .unwrap();
+    assert_eq!(rec.split.len(), 8, "two pieces per split triangle");
+    assert_eq!(rec.interp, 8, "two new vertices per split triangle");
+    assert_eq!(rec.verts, b2.world.num_vertices as usize);
+    assert_eq!(rec.tris.len(), b2.world.num_triangles as usize);
+    let split_ud = rec.tris.iter().filter(|t| t.0.is_some_and(|x| x >= 1000)).count();
+    assert!(split_ud >= 8, "pieces carry the split callback's user data");
     for m in 0..2 {
         assert!((area_out[m] - area_in[m]).abs() <= 1e-5 * area_in[m], "material {m} area");
     }
@@ -1028,6 +1075,7 @@ fn wi_t25_progress_and_abort() {
         BuildOptions {
             scheme: Scheme::RwDefault,
             progress: Some(&mut cb),
+            hooks: None,
         },
     )
     .unwrap();
@@ -1052,6 +1100,7 @@ fn wi_t25_progress_and_abort() {
         BuildOptions {
             scheme: Scheme::RwDefault,
             progress: Some(&mut abort),
+            hooks: None,
         },
     );
     assert_eq!(r.unwrap_err(), ImportError::Aborted);
@@ -1384,4 +1433,59 @@ fn import_from_obj() {
     let b = build(&imp, &ImportParams::default());
     assert_eq!(b.world.num_triangles, 3);
     assert!(input::from_obj_file(&d.join("missing.obj")).is_err());
+}
+
+/// Hostile soups: random triangles mixing duplicates, degenerates, needles, huge and tiny
+/// coordinates, with random limits and overlap: every build ends, never panics, and the
+/// result validates (or a documented error is returned).
+#[test]
+fn hostile_random_soups_validate() {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for round in 0..40 {
+        let mut imp = ImportWorld::new();
+        imp.materials = mats(4);
+        let scale = [1e-3f32, 1.0, 1e3, 1e6][round % 4];
+        let n = 50 + (next() % 400) as usize;
+        for _ in 0..n {
+            let kind = next() % 8;
+            let mut p = [[0.0f32; 3]; 3];
+            for q in &mut p {
+                for c in q.iter_mut() {
+                    *c = ((next() % 2001) as f32 - 1000.0) / 1000.0 * scale;
+                }
+            }
+            match kind {
+                0 => p[1] = p[0],                 // degenerate
+                1 => p[2] = p[1],                 // degenerate
+                2 => p = [p[0], p[0], p[0]],      // a point
+                3 => p[2][0] = p[0][0] + scale * 1e-6, // needle
+                _ => {}
+            }
+            let t = add_tri(&mut imp, p, (next() % 4) as i32);
+            if next() % 5 == 0 {
+                let dup = imp.triangles[t];
+                imp.triangles.push(dup); // coincident duplicate
+            }
+        }
+        let p = ImportParams {
+            max_world_sector_polygons: 1 + (next() % 64) as i32,
+            max_overlap_percent: (next() % 5) as f32 * 0.25,
+            fix_t_junctions: next() % 2 == 0,
+            ..no_cond()
+        };
+        let scheme = if round % 3 == 0 { Scheme::Median } else { Scheme::RwDefault };
+        let b = build_scheme(&imp, &p, scheme);
+        let mut src: Vec<u32> = b.sources.iter().flat_map(|s| s.tri_source.clone()).collect();
+        src.sort_unstable();
+        src.dedup();
+        assert_eq!(src.len(), imp.triangles.len(), "round {round}: every triangle placed");
+        let back = read_world(&to_bytes(&b.world));
+        assert_valid(&back);
+    }
 }

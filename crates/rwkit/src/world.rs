@@ -144,7 +144,7 @@ fn build(
         &params,
         BuildOptions {
             scheme,
-            progress: None,
+            ..BuildOptions::default()
         },
     )
     .map_err(|e| format!("{}: {e}", input_path.display()))?;

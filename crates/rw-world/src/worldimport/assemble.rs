@@ -13,7 +13,8 @@ use super::build::{notify, Node, Tri, Verts};
 use super::params::{Resolved, WorldFlags};
 use super::tjunction;
 use super::{
-    Box3, BuildReport, ImportError, ProgressCallback, ProgressMessage, Result, SectorSource,
+    Box3, BuildReport, ImportError, ImportHooks, ProgressCallback, ProgressMessage, Result,
+    SectorSource,
 };
 
 /// A new, empty world sector (through `RpWorldCreate`, the only public constructor).
@@ -44,6 +45,7 @@ pub(crate) fn assemble(
     world_box: Box3,
     report: &mut BuildReport,
     mut progress: Option<ProgressCallback<'_>>,
+    mut hooks: Option<&mut dyn ImportHooks>,
 ) -> Result<(World, Vec<SectorSource>)> {
     // Collect the leaves in pre-order (R-WI-W-1), replacing them by their index.
     let mut leaves: Vec<Leaf> = Vec::new();
@@ -149,6 +151,14 @@ pub(crate) fn assemble(
             h.flags = 0;
         }
         s.extension.set(BIN_MESH, Box::new(h));
+        if let Some(h) = hooks.as_deref_mut() {
+            for (j, &k) in local.iter().enumerate() {
+                h.sector_set_vertex_userdata(verts.user[k as usize], si, j);
+            }
+            for (j, t) in tris.iter().enumerate() {
+                h.sector_set_polygon_userdata(t.ud, si, j);
+            }
+        }
         src.vert_source = local.iter().map(|&k| verts.source[k as usize]).collect();
         src.vert_id = local;
         report.triangles += tris.len();

@@ -12,7 +12,8 @@ use super::scheme::{
     Partition, Selector,
 };
 use super::{
-    Box3, BuildOptions, BuildReport, BuiltWorld, ImportError, ImportWorld, ProgressCallback,
+    Box3, BuildOptions, BuildReport, BuiltWorld, ImportError, ImportHooks, ImportWorld,
+    ProgressCallback,
     ProgressMessage, Result, Scheme, VertSource, MAX_DEPTH, MAX_SECTOR_ELEMENTS, PLANE_EPSILON,
 };
 
@@ -29,6 +30,7 @@ pub(crate) struct Tri {
     pub v: [u32; 3],
     pub mat: u32,
     pub src: u32,
+    pub ud: Option<u32>,
 }
 
 /// The built tree before compression.
@@ -56,6 +58,8 @@ pub(crate) struct Verts {
     pub uv: Vec<[f32; 2]>,
     pub sets: usize,
     pub source: Vec<VertSource>,
+    /// User data per vertex (R-WI-UD-1).
+    pub user: Vec<Option<u32>>,
 }
 
 impl Verts {
@@ -133,7 +137,11 @@ pub(crate) fn run(
     p: &Resolved,
     opts: BuildOptions<'_>,
 ) -> Result<BuiltWorld> {
-    let BuildOptions { scheme, progress } = opts;
+    let BuildOptions {
+        scheme,
+        progress,
+        hooks,
+    } = opts;
     let sets = p.sets;
     let nv = import.vertices.len();
     let mut verts = Verts {
@@ -143,6 +151,7 @@ pub(crate) fn run(
         uv: Vec::with_capacity(nv * sets),
         sets,
         source: Vec::with_capacity(nv),
+        user: Vec::with_capacity(nv),
     };
     for (i, v) in import.vertices.iter().enumerate() {
         verts.pos.push(v.position.to_array());
@@ -152,6 +161,7 @@ pub(crate) fn run(
             verts.uv.push([t.u, t.v]);
         }
         verts.source.push(VertSource::Import(i as u32));
+        verts.user.push(v.user_data);
     }
     let mut report = BuildReport::default();
     // Step 2: conditioning. No RtGCond pipeline exists here (R-IMP-2); cullZeroAreaPolygons
@@ -162,6 +172,7 @@ pub(crate) fn run(
             v: t.vert_index.map(|k| k as u32),
             mat: t.mat_index as u32,
             src: i as u32,
+            ud: t.user_data,
         };
         if p.cull_zero_area_polygons && cross(&verts.pos, &tri) == [0.0; 3] {
             report.culled_zero_area += 1;
@@ -224,13 +235,17 @@ pub(crate) fn run(
         g: Geo {
             v: verts,
             p,
+            no_split: false,
             has_alpha,
             num_materials: import.materials.len(),
         },
         scheme: &scheme,
         progress,
+        hooks,
         total,
         done: 0,
+        split_budget: 3 * total + 65536,
+        made: 0,
         report,
     };
     b.notify(ProgressMessage::BspBuildStart, 0.0)?;
@@ -245,6 +260,7 @@ pub(crate) fn run(
         g: Geo { v, .. },
         mut report,
         progress,
+        hooks,
         ..
     } = b;
     let (world, sources) = assemble::assemble(
@@ -255,6 +271,7 @@ pub(crate) fn run(
         world_box,
         &mut report,
         progress,
+        hooks,
     )?;
     Ok(BuiltWorld {
         world,
@@ -316,12 +333,30 @@ struct Scored {
     stats: ClipStatistics,
     lmax: Option<f32>,
     rmin: Option<f32>,
+    /// Triangles each side would get (split pieces fan-triangulated).
+    left_tris: usize,
+    right_tris: usize,
+}
+
+/// The triangles of the two pieces of a triangle clipped at `v` on its axis coordinates.
+fn piece_triangles(c: [f32; 3], v: f32) -> (usize, usize) {
+    let below = c.iter().filter(|&&x| x < v).count();
+    let above = c.iter().filter(|&&x| x > v).count();
+    let on = 3 - below - above;
+    let cross = below * above;
+    (
+        (below + on + cross).saturating_sub(2),
+        (above + on + cross).saturating_sub(2),
+    )
 }
 
 /// The geometry and parameters (shared by the parallel candidate scoring).
 struct Geo<'a> {
     v: Verts,
     p: &'a Resolved,
+    /// Set once clipping has made `split_budget` extra triangles: from then on every
+    /// polygon stays whole (overlap unlimited), which bounds the output.
+    no_split: bool,
     has_alpha: Vec<bool>,
     num_materials: usize,
 }
@@ -330,8 +365,12 @@ struct Builder<'a, 'o> {
     g: Geo<'a>,
     scheme: &'a Scheme,
     progress: Option<ProgressCallback<'o>>,
+    hooks: Option<&'o mut dyn ImportHooks>,
     total: usize,
     done: usize,
+    /// Extra triangles clipping may make before splitting stops.
+    split_budget: usize,
+    made: usize,
     report: BuildReport,
 }
 
@@ -623,12 +662,22 @@ impl Builder<'_, '_> {
             }
         }
         self.report.split_polygons += 1;
+        self.made += (lp.len() - 2) + (rp.len() - 2) - 1;
+        if self.made >= self.split_budget && !self.g.no_split {
+            self.g.no_split = true;
+            self.report.split_budget_exhausted = true;
+        }
         for (poly, out) in [(lp, left), (rp, right)] {
+            let ud = match self.hooks.as_deref_mut() {
+                Some(h) => h.split(t.ud),
+                None => t.ud,
+            };
             for k in 1..poly.len().saturating_sub(1) {
                 out.push(Tri {
                     v: [poly[0], poly[k], poly[k + 1]],
                     mat: t.mat,
                     src: t.src,
+                    ud,
                 });
             }
         }
@@ -669,6 +718,12 @@ impl Builder<'_, '_> {
             b: q,
             t: t as f32,
         });
+        let (ua, ub) = (self.g.v.user[p as usize], self.g.v.user[q as usize]);
+        let ud = match self.hooks.as_deref_mut() {
+            Some(h) => h.interp(ua, ub, t as f32),
+            None => None,
+        };
+        self.g.v.user.push(ud);
         self.report.interpolated_vertices += 1;
         id
     }
@@ -775,6 +830,9 @@ impl Geo<'_> {
 
     /// §2.4: the overlap limits of a plane in build box `b`.
     fn limits(&self, part: Partition, b: &Box3) -> Limits {
+        if self.no_split {
+            return Limits::Unlimited;
+        }
         let a = part.axis.index();
         let v = f64::from(part.value);
         let m = f64::from(self.p.max_overlap_percent);
@@ -841,6 +899,7 @@ impl Geo<'_> {
         let mut mats = vec![0u8; self.num_materials];
         let mut lmax: Option<f32> = None;
         let mut rmin: Option<f32> = None;
+        let (mut left_tris, mut right_tris) = (0usize, 0usize);
         for (i, t) in tris.iter().enumerate() {
             let (min, max) = match ext {
                 Some(e) => (e.min[a][i], e.max[a][i]),
@@ -861,11 +920,13 @@ impl Geo<'_> {
             match side {
                 Side::Left => {
                     st.num_actual_left += 1;
+                    left_tris += 1;
                     lmax = Some(lmax.map_or(max, |x| x.max(max)));
                     *m |= 1;
                 }
                 Side::Right => {
                     st.num_actual_right += 1;
+                    right_tris += 1;
                     rmin = Some(rmin.map_or(min, |x| x.min(min)));
                     *m |= 2;
                 }
@@ -873,6 +934,10 @@ impl Geo<'_> {
                     st.num_actual_split += 1;
                     st.num_actual_left += 1;
                     st.num_actual_right += 1;
+                    let c = t.v.map(|k| self.v.pos[k as usize][a]);
+                    let (l, r) = piece_triangles(c, part.value);
+                    left_tris += l;
+                    right_tris += r;
                     lmax = Some(lmax.map_or(part.value, |x| x.max(part.value)));
                     rmin = Some(rmin.map_or(part.value, |x| x.min(part.value)));
                     *m |= 3;
@@ -892,13 +957,20 @@ impl Geo<'_> {
         let dn = v - f64::from(b.inf[a]);
         st.overlap_left = if up > 0.0 { (lv - v) / up } else { 0.0 };
         st.overlap_right = if dn > 0.0 { (v - rv) / dn } else { 0.0 };
-        Scored { stats: st, lmax, rmin }
+        Scored {
+            stats: st,
+            lmax,
+            rmin,
+            left_tris,
+            right_tris,
+        }
     }
 
-    /// Whether a candidate makes progress: both sides hold fewer polygons than the sector,
-    /// or one side is empty and the other's build box shrinks.
+    /// Whether a candidate makes progress: both sides get fewer triangles than the sector
+    /// (split pieces counted after triangulation), or one side is empty and the other's
+    /// build box shrinks.
     fn progresses(&self, s: &Scored, n: usize, part: Partition, b: &Box3) -> bool {
-        let (l, r) = (s.stats.num_actual_left, s.stats.num_actual_right);
+        let (l, r) = (s.left_tris, s.right_tris);
         let a = part.axis.index();
         if l > 0 && r > 0 {
             return l < n && r < n;

@@ -309,6 +309,9 @@ pub struct BuildReport {
     pub interpolated_vertices: usize,
     /// Triangles culled as zero-area (`cullZeroAreaPolygons`).
     pub culled_zero_area: usize,
+    /// Clipping made 3 × input + 65536 extra triangles, after which polygons were kept whole
+    /// (overlap unlimited) to bound the output.
+    pub split_budget_exhausted: bool,
     /// Edges split by the T-junction fix.
     pub t_junctions_fixed: usize,
     /// Wall time of the build.
@@ -327,6 +330,26 @@ pub struct BuiltWorld {
     pub sources: Vec<SectorSource>,
 }
 
+/// `RtWorldImportSetUserdataCallBacks` (§1.5) with `Option<u32>` ids for `void*`
+/// (R-WI-UD-1). Every method defaults to a no-op; destroy and clone are Rust's `Drop` and
+/// `Copy` of the ids.
+pub trait ImportHooks {
+    /// The vertex `interp` callback: the user data of a vertex made by clipping edge a → b
+    /// at `delta`.
+    fn interp(&mut self, _a: Option<u32>, _b: Option<u32>, _delta: f32) -> Option<u32> {
+        None
+    }
+    /// The polygon `split` callback: the user data of one piece of a clipped polygon.
+    fn split(&mut self, src: Option<u32>) -> Option<u32> {
+        src
+    }
+    /// `sectorSetVertexUserdata`: called once per output vertex, with its index.
+    fn sector_set_vertex_userdata(&mut self, _ud: Option<u32>, _sector: usize, _index: usize) {}
+    /// `sectorSetPolygonUserdata`: called once per output triangle, with its index.
+    fn sector_set_polygon_userdata(&mut self, _ud: Option<u32>, _sector: usize, _index: usize) {
+    }
+}
+
 /// Options of [`build_world`] beyond the parameters: the partition scheme
 /// (`RtWorldImportSetBuildCallBacks`, `RtWorldImportSetStandardBuildPartitionSelector`) and
 /// the progress callback (`RtWorldImportSetProgressCallBack`).
@@ -336,6 +359,8 @@ pub struct BuildOptions<'a> {
     pub scheme: Scheme,
     /// The progress callback.
     pub progress: Option<ProgressCallback<'a>>,
+    /// The user-data callbacks.
+    pub hooks: Option<&'a mut dyn ImportHooks>,
 }
 
 /// `RtWorldImportCreateWorld` with the default scheme: the world only.

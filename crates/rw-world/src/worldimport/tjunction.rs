@@ -80,6 +80,7 @@ pub(crate) fn fix(v: &mut Verts, sectors: &mut [Vec<Tri>]) -> usize {
                     ],
                     mat: t.mat,
                     src: t.src,
+                    ud: t.ud,
                 });
             }
         }
@@ -137,5 +138,6 @@ fn edge_vertex(v: &mut Verts, p: u32, q: u32, s: f64, k: u32) -> u32 {
         b: q,
         t: s as f32,
     });
+    v.user.push(None);
     id
 }
