@@ -23,6 +23,10 @@ pub(crate) const CULL_MIN_FRACTION: f64 = 0.15;
 const MAX_SIZE_SECTORS: f64 = (1u64 << 22) as f64;
 /// Nodes with more triangles than this score their candidates in parallel.
 const PARALLEL_MIN: usize = 4096;
+/// Nodes with more triangles than this score their split candidates on a sample this big.
+const SCORE_SAMPLE: usize = 16384;
+/// Bins of the gap histogram.
+const GAP_BINS: usize = 1024;
 
 /// A build triangle: three build vertex ids, the material and the import triangle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -743,29 +747,63 @@ pub(crate) fn notify(
     Ok(())
 }
 
-/// The widest empty interval between clusters of the projected extents `[min, max]`:
-/// `(lower cluster max, width)`; the lowest one wins ties.
-fn widest_gap(min: &[f32], max: &[f32]) -> Option<(f32, f64)> {
-    if min.len() < 2 {
+/// The widest empty interval, at least `min_width` wide, between clusters of the
+/// projected extents `[min, max]` inside `[lo, hi]`: `(lower cluster max, width)`; the lowest
+/// wins ties. O(n): a coverage histogram of `GAP_BINS` bins finds the regions no extent
+/// touches (any qualifying gap spans many whole bins), then one exact pass per region.
+fn widest_gap(min: &[f32], max: &[f32], lo: f32, hi: f32, min_width: f64) -> Option<(f32, f64)> {
+    let (l, h) = (f64::from(lo), f64::from(hi));
+    let ext = h - l;
+    if min.len() < 2 || ext <= 0.0 || min_width > ext {
         return None;
     }
-    let mut order: Vec<(u32, u32)> = min
-        .iter()
-        .enumerate()
-        .map(|(i, &m)| (key(m), i as u32))
-        .collect();
-    order.sort_unstable();
-    let mut run = max[order[0].1 as usize];
+    let w = ext / GAP_BINS as f64;
+    let inv = 1.0 / w;
+    let bin = |x: f32| (((f64::from(x) - l) * inv).max(0.0) as usize).min(GAP_BINS - 1);
+    let mut diff = vec![0i64; GAP_BINS + 1];
+    for (&a, &b) in min.iter().zip(max) {
+        diff[bin(a)] += 1;
+        diff[bin(b) + 1] -= 1;
+    }
     let mut best: Option<(f32, f64)> = None;
-    for &(_, i) in &order[1..] {
-        let lo = min[i as usize];
-        if lo > run {
-            let w = f64::from(lo) - f64::from(run);
-            if best.is_none_or(|(_, bw)| w > bw) {
-                best = Some((run, w));
-            }
+    let mut cover = 0i64;
+    let mut run_start: Option<usize> = None;
+    for (i, d) in diff.iter().enumerate().take(GAP_BINS + 1) {
+        if i < GAP_BINS {
+            cover += d;
         }
-        run = run.max(max[i as usize]);
+        let empty = i < GAP_BINS && cover == 0;
+        match (empty, run_start) {
+            (true, None) => run_start = Some(i),
+            (false, Some(s0)) => {
+                run_start = None;
+                if (i - s0 + 2) as f64 * w < min_width || i - s0 < 3 {
+                    continue;
+                }
+                // Exact: every extent lies wholly below or above the run's middle.
+                let mid = l + (s0 + i) as f64 / 2.0 * w;
+                let mut below: Option<f32> = None;
+                let mut above: Option<f32> = None;
+                let mut crossed = false;
+                for (&a, &b) in min.iter().zip(max) {
+                    if f64::from(b) < mid {
+                        below = Some(below.map_or(b, |x| x.max(b)));
+                    } else if f64::from(a) > mid {
+                        above = Some(above.map_or(a, |x| x.min(a)));
+                    } else {
+                        crossed = true;
+                        break;
+                    }
+                }
+                if let (false, Some(lm), Some(um)) = (crossed, below, above) {
+                    let width = f64::from(um) - f64::from(lm);
+                    if width >= min_width && best.is_none_or(|(_, bw)| width > bw) {
+                        best = Some((lm, width));
+                    }
+                }
+            }
+            _ => {}
+        }
     }
     best
 }
@@ -793,7 +831,9 @@ impl Geo<'_> {
                 }
             }
         }
-        let num_vertices = if 3 * tris.len() <= MAX_SECTOR_ELEMENTS {
+        // Counted exactly only where it decides the hard limit (more triangles than 65535
+        // break it anyway).
+        let num_vertices = if 3 * tris.len() <= MAX_SECTOR_ELEMENTS || tris.len() > MAX_SECTOR_ELEMENTS {
             3 * tris.len()
         } else {
             let mut ids: Vec<u32> = tris.iter().flat_map(|t| t.v).collect();
@@ -900,6 +940,8 @@ impl Geo<'_> {
         let mut lmax: Option<f32> = None;
         let mut rmin: Option<f32> = None;
         let (mut left_tris, mut right_tris) = (0usize, 0usize);
+        let vlo = f64::from(part.value) - PLANE_EPSILON;
+        let vhi = f64::from(part.value) + PLANE_EPSILON;
         for (i, t) in tris.iter().enumerate() {
             let (min, max) = match ext {
                 Some(e) => (e.min[a][i], e.max[a][i]),
@@ -908,6 +950,25 @@ impl Geo<'_> {
                     (c[0].min(c[1]).min(c[2]), c[0].max(c[1]).max(c[2]))
                 }
             };
+            // Fast paths (the same rules as `side`): wholly below with nothing above, or
+            // wholly above with nothing below.
+            let (fmin, fmax) = (f64::from(min), f64::from(max));
+            if fmax <= vhi && fmin < vlo {
+                st.num_potential_left += 1;
+                st.num_actual_left += 1;
+                left_tris += 1;
+                lmax = Some(lmax.map_or(max, |x| x.max(max)));
+                mats[t.mat as usize] |= 1;
+                continue;
+            }
+            if fmin >= vlo && fmax > vhi {
+                st.num_potential_right += 1;
+                st.num_actual_right += 1;
+                right_tris += 1;
+                rmin = Some(rmin.map_or(min, |x| x.min(min)));
+                mats[t.mat as usize] |= 2;
+                continue;
+            }
             let (side, straddles) = self.side(t, min, max, part, lim);
             if straddles {
                 st.num_potential_split += 1;
@@ -1012,7 +1073,10 @@ impl Geo<'_> {
             cuts.push((lo, a, 0, f32_round_down(f64::from(tight.inf[a]) - PLANE_EPSILON)));
             let hi = (f64::from(b.sup[a]) - f64::from(tight.sup[a])) / e;
             cuts.push((hi, a, 1, f32_round_up(f64::from(tight.sup[a]) + PLANE_EPSILON)));
-            if let Some((lower_max, width)) = widest_gap(&ext.min[a], &ext.max[a]) {
+            let min_width = CULL_MIN_FRACTION * e;
+            if let Some((lower_max, width)) =
+                widest_gap(&ext.min[a], &ext.max[a], tight.inf[a], tight.sup[a], min_width)
+            {
                 cuts.push((width / e, a, 2, f32_round_up(f64::from(lower_max) + PLANE_EPSILON)));
             }
         }
@@ -1034,11 +1098,30 @@ impl Geo<'_> {
         if may_stop {
             return None;
         }
+        // 3. (Prepared first, used by 2 and 3.) Score in parallel for big nodes; the reduction is in candidate order. Nodes
+        // above SCORE_SAMPLE triangles score on a sample chosen by a hash of each triangle's
+        // positions (so it does not depend on input order); the winner is then the best
+        // sampled candidate whose exact statistics make progress.
+        let sample: Option<(Vec<Tri>, Extents)> = (n > SCORE_SAMPLE).then(|| {
+            let k = n.div_ceil(SCORE_SAMPLE) as u64;
+            let st: Vec<Tri> = tris
+                .iter()
+                .filter(|t| self.tri_hash(t) % k == 0)
+                .copied()
+                .collect();
+            let se = self.extents(&st);
+            (st, se)
+        });
+        let (stris, sext) = match &sample {
+            Some((t, e)) => (&t[..], e),
+            None => (tris, &ext),
+        };
         // 2. Split candidates: K targets per axis snapped to vertex coordinates.
         let k = self.p.max_closest_check as usize;
         let mut cands: Vec<Partition> = Vec::new();
         for a in 0..3 {
-            let mut vals = self.snapped_targets(tris, a, tight.inf[a], tight.sup[a], k);
+            // (Big nodes snap to the sample's vertex coordinates.)
+            let mut vals = self.snapped_targets(stris, a, tight.inf[a], tight.sup[a], k);
             vals.retain(|&x| x != tight.inf[a] && x != tight.sup[a]);
             vals.sort_by(|x, y| x.total_cmp(y));
             vals.dedup();
@@ -1052,41 +1135,54 @@ impl Geo<'_> {
                 }
             }
         }
-        // 3. Score (in parallel for big nodes; the reduction is in candidate order).
+        let sn = stris.len();
+        let cost = |s: &Scored, n: usize| -> f64 {
+            let st = &s.stats;
+            balance(st.num_actual_left, st.num_actual_right)
+                + st.num_actual_split as f64 / n.max(1) as f64
+                + 0.5 * st.num_material_splits as f64 / st.num_material_sector.max(1) as f64
+                + 0.25 * (st.overlap_left + st.overlap_right) / 2.0
+        };
         let eval = |part: &Partition| -> Option<f64> {
-            let s = self.score(tris, Some(&ext), *part, b, self.limits(*part, b));
-            if !self.progresses(&s, n, *part, b) {
+            let s = self.score(stris, Some(sext), *part, b, self.limits(*part, b));
+            if sample.is_none() && !self.progresses(&s, n, *part, b) {
                 return None;
             }
-            let st = &s.stats;
-            Some(
-                balance(st.num_actual_left, st.num_actual_right)
-                    + st.num_actual_split as f64 / n as f64
-                    + 0.5 * st.num_material_splits as f64 / st.num_material_sector.max(1) as f64
-                    + 0.25 * (st.overlap_left + st.overlap_right) / 2.0,
-            )
+            Some(cost(&s, sn))
         };
         let costs: Vec<Option<f64>> = if n > PARALLEL_MIN {
             cands.par_iter().map(eval).collect()
         } else {
             cands.iter().map(eval).collect()
         };
-        let mut best: Option<(f64, Partition)> = None;
-        for (part, c) in cands.iter().zip(costs) {
-            let Some(c) = c else { continue };
-            let better = match best {
-                None => true,
-                Some((bc, bp)) => c
-                    .total_cmp(&bc)
-                    .then(part.axis.cmp(&bp.axis))
-                    .then(part.value.total_cmp(&bp.value))
-                    .is_lt(),
-            };
-            if better {
-                best = Some((c, *part));
+        let mut ranked: Vec<(f64, Partition)> = cands
+            .iter()
+            .zip(costs)
+            .filter_map(|(p, c)| c.map(|c| (c, *p)))
+            .collect();
+        ranked.sort_by(|(ca, pa), (cb, pb)| {
+            ca.total_cmp(cb)
+                .then(pa.axis.cmp(&pb.axis))
+                .then(pa.value.total_cmp(&pb.value))
+        });
+        if sample.is_none() {
+            return ranked.first().map(|(_, p)| *p);
+        }
+        ranked.into_iter().map(|(_, p)| p).find(|p| {
+            let s = self.score(tris, Some(&ext), *p, b, self.limits(*p, b));
+            self.progresses(&s, n, *p, b)
+        })
+    }
+
+    /// A hash of a triangle's vertex positions (order-independent sampling).
+    fn tri_hash(&self, t: &Tri) -> u64 {
+        let mut h = 0xCBF2_9CE4_8422_2325u64;
+        for &k in &t.v {
+            for c in self.v.pos[k as usize] {
+                h = (h ^ u64::from(c.to_bits())).wrapping_mul(0x0000_0100_0000_01B3);
             }
         }
-        best.map(|(_, p)| p)
+        h ^ (h >> 29)
     }
 
     /// RwDefault step 2: targets `inf + i/(K+1)·extent`, i = 1..K, each snapped to the
@@ -1098,6 +1194,7 @@ impl Geo<'_> {
             return Vec::new();
         }
         let step = ext / (k + 1) as f64;
+        let inv = 1.0 / step;
         let target = |i: usize| lo + i as f64 * step;
         // Bucket j holds coordinates in [target(j), target(j+1)); min and max per bucket.
         let mut bmin = vec![f32::INFINITY; k + 1];
@@ -1105,7 +1202,8 @@ impl Geo<'_> {
         for t in tris {
             for &q in &t.v {
                 let c = self.v.pos[q as usize][a];
-                let j = (((f64::from(c) - lo) / step).floor().max(0.0) as usize).min(k);
+                // `as usize` truncates, which is floor for the non-negative values left.
+                let j = (((f64::from(c) - lo) * inv).max(0.0) as usize).min(k);
                 bmin[j] = bmin[j].min(c);
                 bmax[j] = bmax[j].max(c);
             }
