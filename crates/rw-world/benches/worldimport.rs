@@ -24,7 +24,8 @@ fn terrain(n: usize) -> ImportWorld {
     for z in 0..=n {
         for x in 0..=n {
             let (fx, fz) = (x as f32, z as f32);
-            let h = 8.0 * (fx * 0.05).sin() * (fz * 0.07).cos() + 2.0 * (fx * 0.31 + fz * 0.17).sin();
+            let h =
+                8.0 * (fx * 0.05).sin() * (fz * 0.07).cos() + 2.0 * (fx * 0.31 + fz * 0.17).sin();
             w.vertices.push(ImportVertex::at(V3d::new(fx, h, fz)));
         }
     }
@@ -51,7 +52,10 @@ fn baseline(w: &ImportWorld) -> usize {
     let mut keys: Vec<u32> = w
         .triangles
         .iter()
-        .flat_map(|t| t.vert_index.map(|k| w.vertices[k as usize].position.x.to_bits()))
+        .flat_map(|t| {
+            t.vert_index
+                .map(|k| w.vertices[k as usize].position.x.to_bits())
+        })
         .collect();
     keys.sort_unstable();
     keys.len()
@@ -65,7 +69,9 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("worldimport");
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(20));
-    g.bench_function("baseline_sort_3M_keys", |b| b.iter(|| black_box(baseline(&big))));
+    g.bench_function("baseline_sort_3M_keys", |b| {
+        b.iter(|| black_box(baseline(&big)))
+    });
     g.bench_function("rwdefault_1M", |b| {
         b.iter(|| {
             let r = build_world(&big, &p, BuildOptions::default()).unwrap();

@@ -14,8 +14,9 @@ use rw_world::worldimport::scheme::{
 use rw_world::worldimport::stats::measure;
 use rw_world::worldimport::validate::{flatten, validate, validate_with, within_ulps};
 use rw_world::worldimport::{
-    build_world, create_world, input, BuildOptions, BuiltWorld, ImportError, ImportParams,
-    ImportHooks, ImportTriangle, ImportVertex, ImportWorld, ProgressMessage, Scheme, VertSource, WorldFlags,
+    build_world, create_world, input, BuildOptions, BuiltWorld, ImportError, ImportHooks,
+    ImportParams, ImportTriangle, ImportVertex, ImportWorld, ProgressMessage, Scheme, VertSource,
+    WorldFlags,
 };
 
 // ---------------------------------------------------------------------------------------
@@ -50,7 +51,12 @@ fn grid(nx: usize, nz: usize, s: f32) -> ImportWorld {
     for iz in 0..nz {
         for ix in 0..nx {
             let m = ((ix / 10) % 3) as i32;
-            let (a, b, c, d) = (id(ix, iz), id(ix + 1, iz), id(ix + 1, iz + 1), id(ix, iz + 1));
+            let (a, b, c, d) = (
+                id(ix, iz),
+                id(ix + 1, iz),
+                id(ix + 1, iz + 1),
+                id(ix, iz + 1),
+            );
             for v in [[a, d, b], [b, d, c]] {
                 let mut t = ImportTriangle::new(v, m);
                 t.user_data = Some(w.triangles.len() as u32);
@@ -218,7 +224,10 @@ fn wi_t1_default_parameters() {
     assert_eq!(p.user_bbox, None);
     assert_eq!(p.weld_threshold, 0.001);
     assert_eq!(p.angular_threshold, 0.866_025_4);
-    assert!((p.angular_threshold_degrees() - 30.0).abs() < 1e-3, "cos 30° maps to 30°");
+    assert!(
+        (p.angular_threshold_degrees() - 30.0).abs() < 1e-3,
+        "cos 30° maps to 30°"
+    );
     assert_eq!(p.uv_limit, 16.0);
     assert!(!p.retain_creases && p.weld_polygons && !p.sort_polygons);
     assert!(!p.cull_zero_area_polygons && !p.no_alpha_in_overlap && !p.generate_coll_trees);
@@ -284,8 +293,14 @@ fn wi_t2_grid_sector_limit_and_provenance() {
             seen[t as usize] += 1;
         }
         if let Some(t) = s.tight_bbox() {
-            assert_eq!(s.inf.to_array().map(f32::to_bits), t.inf.to_array().map(f32::to_bits));
-            assert_eq!(s.sup.to_array().map(f32::to_bits), t.sup.to_array().map(f32::to_bits));
+            assert_eq!(
+                s.inf.to_array().map(f32::to_bits),
+                t.inf.to_array().map(f32::to_bits)
+            );
+            assert_eq!(
+                s.sup.to_array().map(f32::to_bits),
+                t.sup.to_array().map(f32::to_bits)
+            );
         }
         for k in 0..s.triangle_count() {
             let (v, _) = s.triangle(k).unwrap();
@@ -304,7 +319,11 @@ fn wi_t2_grid_sector_limit_and_provenance() {
 fn wi_t3_one_triangle() {
     let mut imp = ImportWorld::new();
     imp.materials = mats(1);
-    add_tri(&mut imp, [[1.0, 2.0, 3.0], [4.0, -5.0, 6.0], [-7.0, 8.0, 0.5]], 0);
+    add_tri(
+        &mut imp,
+        [[1.0, 2.0, 3.0], [4.0, -5.0, 6.0], [-7.0, 8.0, 0.5]],
+        0,
+    );
     let b = build(&imp, &no_cond());
     let w = &b.world;
     assert_eq!(w.root_is_world_sector, 1);
@@ -324,7 +343,10 @@ fn wi_t3_one_triangle() {
     let bytes = to_bytes(w);
     // The world struct: after the world header (12) and struct header (12):
     // rootIsWorldSector then invWorldOrigin.
-    assert_eq!(&bytes[28..40], &[0, 0, 0, 0x80, 0, 0, 0, 0x80, 0, 0, 0, 0x80]);
+    assert_eq!(
+        &bytes[28..40],
+        &[0, 0, 0, 0x80, 0, 0, 0, 0x80, 0, 0, 0, 0x80]
+    );
 }
 
 /// WI-T4 (M1): the small corpus worlds' triangles, re-imported with default parameters,
@@ -410,8 +432,14 @@ fn wi_t6_user_box_empty_space_cuts() {
         };
         assert_eq!(p.value, expected, "{p:?}");
         // One side holds no triangles: the cut-off child is an empty sector.
-        let l: usize = flat.sectors[p.left.clone()].iter().map(|s| s.sector.triangle_count()).sum();
-        let r: usize = flat.sectors[p.right.clone()].iter().map(|s| s.sector.triangle_count()).sum();
+        let l: usize = flat.sectors[p.left.clone()]
+            .iter()
+            .map(|s| s.sector.triangle_count())
+            .sum();
+        let r: usize = flat.sectors[p.right.clone()]
+            .iter()
+            .map(|s| s.sector.triangle_count())
+            .sum();
         assert!(l == 0 || r == 0, "plane {} is an empty-space cut", p.index);
         let empty = if l == 0 { &p.left } else { &p.right };
         assert_eq!(empty.len(), 1, "the cut-off child is one (empty) sector");
@@ -427,20 +455,44 @@ fn overlap_fixture() -> (ImportWorld, [usize; 4]) {
     w.materials = mats(2);
     for k in 0..19 {
         let x = -10.0 + k as f32 * 0.5;
-        add_tri(&mut w, [[x, 0.0, 0.0], [x, 0.0, 0.5], [x + 0.5, 0.0, 0.0]], 0);
+        add_tri(
+            &mut w,
+            [[x, 0.0, 0.0], [x, 0.0, 0.5], [x + 0.5, 0.0, 0.0]],
+            0,
+        );
     }
     for k in 0..7 {
         let x = 0.5 + k as f32 * 0.5;
-        add_tri(&mut w, [[x, 0.0, 0.0], [x, 0.0, 0.5], [x + 0.5, 0.0, 0.0]], 0);
+        add_tri(
+            &mut w,
+            [[x, 0.0, 0.0], [x, 0.0, 0.5], [x + 0.5, 0.0, 0.0]],
+            0,
+        );
     }
     // A: x ∈ [−1, 3]: up 3 ≥ dn 1 → right preferred, −1 ≥ −2.5 fits → right.
-    let a = add_tri(&mut w, [[-1.0, 0.0, 2.0], [-1.0, 0.0, 3.0], [3.0, 0.0, 2.0]], 1);
+    let a = add_tri(
+        &mut w,
+        [[-1.0, 0.0, 2.0], [-1.0, 0.0, 3.0], [3.0, 0.0, 2.0]],
+        1,
+    );
     // B: x ∈ [−2, 1.5]: left preferred (1.5 < 2) but 1.5 > 1; right fits (−2 ≥ −2.5).
-    let b = add_tri(&mut w, [[-2.0, 0.0, 4.0], [-2.0, 0.0, 5.0], [1.5, 0.0, 4.0]], 1);
+    let b = add_tri(
+        &mut w,
+        [[-2.0, 0.0, 4.0], [-2.0, 0.0, 5.0], [1.5, 0.0, 4.0]],
+        1,
+    );
     // C: x ∈ [−3, 2]: left preferred, 2 > 1; right −3 < −2.5 → split.
-    let c = add_tri(&mut w, [[-3.0, 0.0, 6.0], [-3.0, 0.0, 7.0], [2.0, 0.0, 6.0]], 1);
+    let c = add_tri(
+        &mut w,
+        [[-3.0, 0.0, 6.0], [-3.0, 0.0, 7.0], [2.0, 0.0, 6.0]],
+        1,
+    );
     // D: x ∈ [−2, 0.8]: left preferred and 0.8 ≤ 1 → left.
-    let d = add_tri(&mut w, [[-2.0, 0.0, 8.0], [-2.0, 0.0, 9.0], [0.8, 0.0, 8.0]], 1);
+    let d = add_tri(
+        &mut w,
+        [[-2.0, 0.0, 8.0], [-2.0, 0.0, 9.0], [0.8, 0.0, 8.0]],
+        1,
+    );
     (w, [a, b, c, d])
 }
 
@@ -522,7 +574,10 @@ fn wi_t8_no_overlap_splits() {
             }
         }
     }
-    assert_eq!(interp, 16, "two new vertices per split triangle (4), in each of two sectors");
+    assert_eq!(
+        interp, 16,
+        "two new vertices per split triangle (4), in each of two sectors"
+    );
     // §1.5 hooks: split once per piece, interp once per new vertex, sectorSet… once per
     // output vertex and triangle.
     #[derive(Default)]
@@ -568,10 +623,17 @@ fn wi_t8_no_overlap_splits() {
     assert_eq!(rec.interp, 8, "two new vertices per split triangle");
     assert_eq!(rec.verts, b2.world.num_vertices as usize);
     assert_eq!(rec.tris.len(), b2.world.num_triangles as usize);
-    let split_ud = rec.tris.iter().filter(|t| t.0.is_some_and(|x| x >= 1000)).count();
+    let split_ud = rec
+        .tris
+        .iter()
+        .filter(|t| t.0.is_some_and(|x| x >= 1000))
+        .count();
     assert!(split_ud >= 8, "pieces carry the split callback's user data");
     for m in 0..2 {
-        assert!((area_out[m] - area_in[m]).abs() <= 1e-5 * area_in[m], "material {m} area");
+        assert!(
+            (area_out[m] - area_in[m]).abs() <= 1e-5 * area_in[m],
+            "material {m} area"
+        );
     }
 }
 
@@ -582,19 +644,47 @@ fn wi_t9_coplanar_rule() {
     let mut imp = ImportWorld::new();
     imp.materials = mats(1);
     // Filler on both sides so the box spans x ∈ [0, 10].
-    add_tri(&mut imp, [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]], 0);
-    add_tri(&mut imp, [[9.0, 0.0, 0.0], [9.0, 1.0, 0.0], [10.0, 0.0, 0.0]], 0);
+    add_tri(
+        &mut imp,
+        [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]],
+        0,
+    );
+    add_tri(
+        &mut imp,
+        [[9.0, 0.0, 0.0], [9.0, 1.0, 0.0], [10.0, 0.0, 0.0]],
+        0,
+    );
     // In x = 5: n = (v1−v0)×(v2−v0). (0,1,0)×(0,0,1) = +x; swapped = −x.
-    let pos = add_tri(&mut imp, [[5.0, 0.0, 0.0], [5.0, 1.0, 0.0], [5.0, 0.0, 1.0]], 0);
-    let neg = add_tri(&mut imp, [[5.0, 0.0, 0.0], [5.0, 0.0, 1.0], [5.0, 1.0, 0.0]], 0);
-    let near_neg = add_tri(&mut imp, [[5.0005, 0.0, 2.0], [4.9995, 0.0, 3.0], [5.0, 1.0, 2.0]], 0);
-    let degen = add_tri(&mut imp, [[5.0, 0.0, 4.0], [5.0, 0.0, 4.0], [5.0, 1.0, 4.0]], 0);
+    let pos = add_tri(
+        &mut imp,
+        [[5.0, 0.0, 0.0], [5.0, 1.0, 0.0], [5.0, 0.0, 1.0]],
+        0,
+    );
+    let neg = add_tri(
+        &mut imp,
+        [[5.0, 0.0, 0.0], [5.0, 0.0, 1.0], [5.0, 1.0, 0.0]],
+        0,
+    );
+    let near_neg = add_tri(
+        &mut imp,
+        [[5.0005, 0.0, 2.0], [4.9995, 0.0, 3.0], [5.0, 1.0, 2.0]],
+        0,
+    );
+    let degen = add_tri(
+        &mut imp,
+        [[5.0, 0.0, 4.0], [5.0, 0.0, 4.0], [5.0, 1.0, 4.0]],
+        0,
+    );
     let s = guide(world_box_of(&imp), &[(Axis::X, 5.0)]);
     let b = build_scheme(&imp, &no_cond(), s);
     assert_eq!(sides_of(&b, pos), (false, true), "+x → right");
     assert_eq!(sides_of(&b, neg), (true, false), "−x → left");
     // near_neg's normal: (−0.001, 0, 1) × (−0.0005, 1, 0) has x = 0·0 − 1·1 = −1 → left.
-    assert_eq!(sides_of(&b, near_neg), (true, false), "0.0005 off counts in-plane");
+    assert_eq!(
+        sides_of(&b, near_neg),
+        (true, false),
+        "0.0005 off counts in-plane"
+    );
     assert_eq!(sides_of(&b, degen), (false, true), "degenerate → right");
 }
 
@@ -604,8 +694,16 @@ fn wi_t9_coplanar_rule() {
 fn wi_t10_touching_triangles() {
     let mut imp = ImportWorld::new();
     imp.materials = mats(1);
-    let below = add_tri(&mut imp, [[3.0, 0.0, 0.0], [5.0, 0.0, 1.0], [3.0, 0.0, 1.0]], 0);
-    let above = add_tri(&mut imp, [[5.0, 0.0, 2.0], [7.0, 0.0, 3.0], [7.0, 0.0, 2.0]], 0);
+    let below = add_tri(
+        &mut imp,
+        [[3.0, 0.0, 0.0], [5.0, 0.0, 1.0], [3.0, 0.0, 1.0]],
+        0,
+    );
+    let above = add_tri(
+        &mut imp,
+        [[5.0, 0.0, 2.0], [7.0, 0.0, 3.0], [7.0, 0.0, 2.0]],
+        0,
+    );
     let s = guide(world_box_of(&imp), &[(Axis::X, 5.0)]);
     let b = build_scheme(&imp, &no_cond(), s);
     assert_eq!(sides_of(&b, below), (true, false));
@@ -691,7 +789,9 @@ fn wi_t15_permutation_invariance() {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
-        shuffled.triangles.swap(i, (state % (i as u64 + 1)) as usize);
+        shuffled
+            .triangles
+            .swap(i, (state % (i as u64 + 1)) as usize);
     }
     let a = build(&imp, &no_cond());
     let b = build(&shuffled, &no_cond());
@@ -753,7 +853,9 @@ fn minimal_reader(bytes: &[u8]) -> (u32, u32, u32, u32, bool) {
             }
             p += sets * nv * 8;
             for k in 0..nt {
-                let q = |i: usize| u16::from_le_bytes([bytes[p + 8 * k + 2 * i], bytes[p + 8 * k + 2 * i + 1]]);
+                let q = |i: usize| {
+                    u16::from_le_bytes([bytes[p + 8 * k + 2 * i], bytes[p + 8 * k + 2 * i + 1]])
+                };
                 ok &= (q(0) as usize) < nv && (q(1) as usize) < nv && (q(2) as usize) < nv;
                 ok &= u32::from(q(3)) < nm;
             }
@@ -801,7 +903,12 @@ fn wi_t17_sector_order() {
         }
         o += 12 + size;
     }
-    let order: Vec<usize> = b.world.world_sectors().iter().map(|s| s.triangle_count()).collect();
+    let order: Vec<usize> = b
+        .world
+        .world_sectors()
+        .iter()
+        .map(|s| s.triangle_count())
+        .collect();
     assert_eq!(order, counts);
     let prov: Vec<usize> = b.sources.iter().map(|s| s.tri_source.len()).collect();
     assert_eq!(prov, counts);
@@ -871,24 +978,76 @@ fn wi_t18_vertices_in_their_cells() {
 fn wi_t20_corpus_measurements() {
     let cases = [
         // (file, planes, sectors, empty, depth min, depth max, max tris, max verts)
-        ("rwsdk37/examples/collis1/models/world.bsp", 8, 9, 4, 2, 6, 900, 494),
-        ("rwsdk37/examples/lightmap/models/example.bsp", 36, 37, 15, 3, 14, 987, 1746),
-        ("rwsdk37/examples/uvanim/models/lavawrld.bsp", 0, 1, 0, 0, 0, 1014, 976),
-        ("rwsdk37/viewers/wrldview/models/dungeon.bsp", 44, 45, 16, 3, 14, 996, 1952),
+        (
+            "rwsdk37/examples/collis1/models/world.bsp",
+            8,
+            9,
+            4,
+            2,
+            6,
+            900,
+            494,
+        ),
+        (
+            "rwsdk37/examples/lightmap/models/example.bsp",
+            36,
+            37,
+            15,
+            3,
+            14,
+            987,
+            1746,
+        ),
+        (
+            "rwsdk37/examples/uvanim/models/lavawrld.bsp",
+            0,
+            1,
+            0,
+            0,
+            0,
+            1014,
+            976,
+        ),
+        (
+            "rwsdk37/viewers/wrldview/models/dungeon.bsp",
+            44,
+            45,
+            16,
+            3,
+            14,
+            996,
+            1952,
+        ),
     ];
     for (rel, np, ns, ne, dmin, dmax, mt, mv) in cases {
         let Some(w) = corpus_world(rel) else { return };
         let s = measure(&w).summary();
         assert_eq!(
-            (s.planes, s.sectors, s.empty_sectors, s.depth_min, s.depth_max, s.max_triangles, s.max_vertices),
+            (
+                s.planes,
+                s.sectors,
+                s.empty_sectors,
+                s.depth_min,
+                s.depth_max,
+                s.max_triangles,
+                s.max_vertices
+            ),
             (np, ns, ne, dmin, dmax, mt, mv),
             "{rel}"
         );
     }
     if let Some(w) = corpus_world("rwsdk37/examples/lightmap/models/example.bsp") {
         let s = measure(&w).summary();
-        assert!((s.max_overlap_left * 100.0 - 24.3).abs() <= 0.1, "{}", s.max_overlap_left);
-        assert!((s.max_overlap_right * 100.0 - 23.6).abs() <= 0.1, "{}", s.max_overlap_right);
+        assert!(
+            (s.max_overlap_left * 100.0 - 24.3).abs() <= 0.1,
+            "{}",
+            s.max_overlap_left
+        );
+        assert!(
+            (s.max_overlap_right * 100.0 - 23.6).abs() <= 0.1,
+            "{}",
+            s.max_overlap_right
+        );
         assert_eq!((s.split_planes, s.gap_planes, s.cull_planes), (15, 6, 15));
         assert_eq!(s.axes, [9, 17, 10]);
         assert_eq!(s.planes_at_vertex, 15);
@@ -937,10 +1096,18 @@ fn wi_t21_rebuild_comparable_to_rw() {
         assert!(ours.max_triangles <= 1024, "{rel}");
         assert!(ours.depth_max <= 63, "{rel}");
         let ratio = ours.sectors as f64 / rw.sectors as f64;
-        assert!((0.5..=2.0).contains(&ratio), "{rel}: {} vs {} sectors", ours.sectors, rw.sectors);
+        assert!(
+            (0.5..=2.0).contains(&ratio),
+            "{rel}: {} vs {} sectors",
+            ours.sectors,
+            rw.sectors
+        );
         let mr = ours.mean_triangles_non_empty / rw.mean_triangles_non_empty;
         assert!((0.5..=2.0).contains(&mr), "{rel}: mean {mr}");
-        assert!(ours.empty_sectors as f64 <= 0.6 * ours.sectors as f64, "{rel}");
+        assert!(
+            ours.empty_sectors as f64 <= 0.6 * ours.sectors as f64,
+            "{rel}"
+        );
         for p in &st.planes {
             assert!(m3_holds(p), "{rel}: M3 plane {p:?}");
         }
@@ -998,8 +1165,20 @@ fn wi_t23_white_paper_scheme() {
     for iy in 0..40 {
         for ix in 0..5 {
             let (x, y) = (ix as f32 * 10.0, iy as f32 * 10.0);
-            add_tri(&mut imp, [[x, y, 0.0], [x + 10.0, y, 0.0], [x, y + 10.0, 0.0]], 0);
-            add_tri(&mut imp, [[x + 10.0, y, 0.0], [x + 10.0, y + 10.0, 0.0], [x, y + 10.0, 0.0]], 0);
+            add_tri(
+                &mut imp,
+                [[x, y, 0.0], [x + 10.0, y, 0.0], [x, y + 10.0, 0.0]],
+                0,
+            );
+            add_tri(
+                &mut imp,
+                [
+                    [x + 10.0, y, 0.0],
+                    [x + 10.0, y + 10.0, 0.0],
+                    [x, y + 10.0, 0.0],
+                ],
+                0,
+            );
         }
     }
     let scheme = Scheme::Custom(CustomScheme {
@@ -1023,7 +1202,11 @@ fn wi_t23_white_paper_scheme() {
         assert_eq!(pl.axis, Axis::Y);
         let (inf, sup) = (pl.cell.inf.y, pl.cell.sup.y);
         let ok = (0..10).any(|k| pl.value == inf + (k as f32) * (sup - inf) / 10.0);
-        assert!(ok, "plane {} value {} is a regular sample of [{inf}, {sup}]", pl.index, pl.value);
+        assert!(
+            ok,
+            "plane {} value {} is a regular sample of [{inf}, {sup}]",
+            pl.index, pl.value
+        );
     }
     for s in &flat.sectors {
         assert!(s.cell.sup.y - s.cell.inf.y < 100.0, "{:?}", s.cell);
@@ -1091,7 +1274,9 @@ fn wi_t25_progress_and_abort() {
     }
     assert_eq!(log[end], (BspBuildEnd, 100.0));
     assert_eq!(log[end + 1], (BspCompressStart, 0.0));
-    assert!(log[end + 2..log.len() - 1].iter().all(|m| m.0 == BspCompressUpdate));
+    assert!(log[end + 2..log.len() - 1]
+        .iter()
+        .all(|m| m.0 == BspCompressUpdate));
     assert_eq!(*log.last().unwrap(), (BspCompressEnd, 100.0));
     let mut abort = |m: ProgressMessage, _: f32| m != BspBuildUpdate;
     let r = build_world(
@@ -1202,7 +1387,10 @@ fn t_junction_fixture() -> (ImportWorld, BBox) {
 /// Whether some sector vertex lies strictly inside an edge of a triangle (ε 1e-5).
 fn has_t_junction(w: &World) -> bool {
     let sectors = w.world_sectors();
-    let verts: Vec<V3d> = sectors.iter().flat_map(|s| s.vertices.iter().copied()).collect();
+    let verts: Vec<V3d> = sectors
+        .iter()
+        .flat_map(|s| s.vertices.iter().copied())
+        .collect();
     for s in &sectors {
         for k in 0..s.triangle_count() {
             let (v, _) = s.triangle(k).unwrap();
@@ -1239,7 +1427,10 @@ fn wi_t28_t_junctions() {
     };
     let b = build_scheme(&imp, &off, guide(bb, &[(Axis::X, 0.0)]));
     assert_eq!(b.report.split_polygons, 1);
-    assert!(has_t_junction(&b.world), "without the fix the T-junction remains");
+    assert!(
+        has_t_junction(&b.world),
+        "without the fix the T-junction remains"
+    );
     let b = build_scheme(&imp, &base, guide(bb, &[(Axis::X, 0.0)]));
     assert_eq!(b.report.t_junctions_fixed, 1);
     assert!(!has_t_junction(&b.world));
@@ -1252,7 +1443,10 @@ fn wi_t29_validate_reports_patched_plane() {
     let Some(mut w) = corpus_world("rwsdk37/examples/collis1/models/world.bsp") else {
         return;
     };
-    assert!(validate_with(&w, 2).is_empty(), "RW's file is valid within 2 ulps");
+    assert!(
+        validate_with(&w, 2).is_empty(),
+        "RW's file is valid within 2 ulps"
+    );
     // Patch the second plane in pre-order.
     let mut idx = 0;
     fn patch(s: &mut Sector, idx: &mut usize) {
@@ -1268,7 +1462,10 @@ fn wi_t29_validate_reports_patched_plane() {
     patch(&mut w.root, &mut idx);
     let back = read_world(&to_bytes(&w));
     let v = validate_with(&back, 2);
-    assert!(v.iter().any(|x| x.rule == "R-WI-A-5" && x.plane == Some(1)), "{v:?}");
+    assert!(
+        v.iter().any(|x| x.rule == "R-WI-A-5" && x.plane == Some(1)),
+        "{v:?}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1280,20 +1477,39 @@ fn r_wi_in_1_input_validation() {
     let base = grid(2, 2, 1.0);
     let mut w = base.clone();
     w.triangles[3].vert_index[1] = 99;
-    assert!(matches!(create_world(&w, &no_cond()), Err(ImportError::VertexIndex { triangle: 3, index: 99, .. })));
+    assert!(matches!(
+        create_world(&w, &no_cond()),
+        Err(ImportError::VertexIndex {
+            triangle: 3,
+            index: 99,
+            ..
+        })
+    ));
     let mut w = base.clone();
     w.triangles[0].vert_index[0] = -1;
-    assert!(matches!(create_world(&w, &no_cond()), Err(ImportError::VertexIndex { .. })));
+    assert!(matches!(
+        create_world(&w, &no_cond()),
+        Err(ImportError::VertexIndex { .. })
+    ));
     let mut w = base.clone();
     w.triangles[2].mat_index = 3;
-    assert!(matches!(create_world(&w, &no_cond()), Err(ImportError::MaterialIndex { triangle: 2, .. })));
+    assert!(matches!(
+        create_world(&w, &no_cond()),
+        Err(ImportError::MaterialIndex { triangle: 2, .. })
+    ));
     let mut w = base.clone();
     w.triangles[2].mat_index = -1;
-    assert!(matches!(create_world(&w, &no_cond()), Err(ImportError::MaterialIndex { .. })));
+    assert!(matches!(
+        create_world(&w, &no_cond()),
+        Err(ImportError::MaterialIndex { .. })
+    ));
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         let mut w = base.clone();
         w.vertices[4].position.y = bad;
-        assert_eq!(create_world(&w, &no_cond()).unwrap_err(), ImportError::NonFinite { vertex: 4 });
+        assert_eq!(
+            create_world(&w, &no_cond()).unwrap_err(),
+            ImportError::NonFinite { vertex: 4 }
+        );
     }
 }
 
@@ -1322,18 +1538,37 @@ fn degenerate_triangles_kept_or_culled() {
 fn hostile_size_limit_and_huge_coordinates() {
     let mut imp = ImportWorld::new();
     imp.materials = mats(1);
-    add_tri(&mut imp, [[-3e38, 0.0, 0.0], [3e38, 1.0, 0.0], [0.0, 0.0, 3e38]], 0);
-    add_tri(&mut imp, [[1.0, 1.0, 1.0], [2.0, 1.0, 1.0], [1.0, 1.0, 2.0]], 0);
+    add_tri(
+        &mut imp,
+        [[-3e38, 0.0, 0.0], [3e38, 1.0, 0.0], [0.0, 0.0, 3e38]],
+        0,
+    );
+    add_tri(
+        &mut imp,
+        [[1.0, 1.0, 1.0], [2.0, 1.0, 1.0], [1.0, 1.0, 2.0]],
+        0,
+    );
     let b = build(&imp, &no_cond());
-    let mut src: Vec<u32> = b.sources.iter().flat_map(|s| s.tri_source.clone()).collect();
+    let mut src: Vec<u32> = b
+        .sources
+        .iter()
+        .flat_map(|s| s.tri_source.clone())
+        .collect();
     src.sort_unstable();
     src.dedup();
-    assert_eq!(src, vec![0, 1], "both triangles (the huge one possibly in pieces)");
+    assert_eq!(
+        src,
+        vec![0, 1],
+        "both triangles (the huge one possibly in pieces)"
+    );
     let p = ImportParams {
         world_sector_max_size: 1e-3,
         ..no_cond()
     };
-    assert!(matches!(create_world(&imp, &p), Err(ImportError::TooManySectors { .. })));
+    assert!(matches!(
+        create_world(&imp, &p),
+        Err(ImportError::TooManySectors { .. })
+    ));
 }
 
 /// Many coincident triangles well under the hard limits with a small sector limit: the
@@ -1378,7 +1613,10 @@ fn calc_normals_recomputes() {
         ..no_cond()
     };
     let w = build(&imp, &p).world;
-    assert_eq!(w.world_sectors()[0].normals.as_ref().unwrap()[0], [0, 0, 0, 0]);
+    assert_eq!(
+        w.world_sectors()[0].normals.as_ref().unwrap()[0],
+        [0, 0, 0, 0]
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1387,7 +1625,9 @@ fn calc_normals_recomputes() {
 /// A clump's atomics become one import world: every triangle, through the frames' LTMs.
 #[test]
 fn import_from_corpus_clump() {
-    let Some(root) = rw_corpus::root() else { return };
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
     let rel = "rwsdk37/examples/lightmap/models/vase.dff";
     let path = root.join(rel);
     if !path.exists() {
@@ -1423,13 +1663,30 @@ fn import_from_obj() {
     let (imp, c) = input::from_obj_file(&d.join("w.obj")).unwrap();
     assert_eq!(imp.triangles.len(), 3, "a quad (2) and a triangle");
     assert_eq!(imp.materials.len(), 2);
-    assert_eq!(imp.materials[0].color, rw_core::types::Rgba::new(255, 0, 0, 128));
-    assert_eq!(imp.materials[0].texture.as_ref().unwrap().name.text(), "brick");
-    assert_eq!(imp.materials[1].color, rw_core::types::Rgba::new(0, 0, 255, 255));
+    assert_eq!(
+        imp.materials[0].color,
+        rw_core::types::Rgba::new(255, 0, 0, 128)
+    );
+    assert_eq!(
+        imp.materials[0].texture.as_ref().unwrap().name.text(),
+        "brick"
+    );
+    assert_eq!(
+        imp.materials[1].color,
+        rw_core::types::Rgba::new(0, 0, 255, 255)
+    );
     assert_eq!(c.tex_coord_sets, 1);
     assert_eq!(imp.triangles[2].mat_index, 1);
-    let v3 = imp.vertices.iter().find(|v| v.position == V3d::new(1.0, 0.0, 1.0)).unwrap();
-    assert_eq!((v3.tex_coords[0].u, v3.tex_coords[0].v), (1.0, 0.0), "v flipped: 1 − 1");
+    let v3 = imp
+        .vertices
+        .iter()
+        .find(|v| v.position == V3d::new(1.0, 0.0, 1.0))
+        .unwrap();
+    assert_eq!(
+        (v3.tex_coords[0].u, v3.tex_coords[0].v),
+        (1.0, 0.0),
+        "v flipped: 1 − 1"
+    );
     let b = build(&imp, &ImportParams::default());
     assert_eq!(b.world.num_triangles, 3);
     assert!(input::from_obj_file(&d.join("missing.obj")).is_err());
@@ -1461,9 +1718,9 @@ fn hostile_random_soups_validate() {
                 }
             }
             match kind {
-                0 => p[1] = p[0],                 // degenerate
-                1 => p[2] = p[1],                 // degenerate
-                2 => p = [p[0], p[0], p[0]],      // a point
+                0 => p[1] = p[0],                      // degenerate
+                1 => p[2] = p[1],                      // degenerate
+                2 => p = [p[0], p[0], p[0]],           // a point
                 3 => p[2][0] = p[0][0] + scale * 1e-6, // needle
                 _ => {}
             }
@@ -1479,12 +1736,24 @@ fn hostile_random_soups_validate() {
             fix_t_junctions: next() % 2 == 0,
             ..no_cond()
         };
-        let scheme = if round % 3 == 0 { Scheme::Median } else { Scheme::RwDefault };
+        let scheme = if round % 3 == 0 {
+            Scheme::Median
+        } else {
+            Scheme::RwDefault
+        };
         let b = build_scheme(&imp, &p, scheme);
-        let mut src: Vec<u32> = b.sources.iter().flat_map(|s| s.tri_source.clone()).collect();
+        let mut src: Vec<u32> = b
+            .sources
+            .iter()
+            .flat_map(|s| s.tri_source.clone())
+            .collect();
         src.sort_unstable();
         src.dedup();
-        assert_eq!(src.len(), imp.triangles.len(), "round {round}: every triangle placed");
+        assert_eq!(
+            src.len(),
+            imp.triangles.len(),
+            "round {round}: every triangle placed"
+        );
         let back = read_world(&to_bytes(&b.world));
         assert_valid(&back);
     }

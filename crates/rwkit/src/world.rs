@@ -79,8 +79,8 @@ fn load(path: &Path) -> Result<(ImportWorld, SourceContents), String> {
         return input::from_obj_file(path).map_err(|e| e.to_string());
     }
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let read = RwFile::read(&bytes, &Engine::default())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let read =
+        RwFile::read(&bytes, &Engine::default()).map_err(|e| format!("{}: {e}", path.display()))?;
     if let Some(c) = read.file.clump() {
         return input::from_clump(c).map_err(|e| format!("{}: {e}", path.display()));
     }
@@ -99,8 +99,8 @@ fn load(path: &Path) -> Result<(ImportWorld, SourceContents), String> {
 
 fn read_world(path: &Path) -> Result<World, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let read = RwFile::read(&bytes, &Engine::default())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let read =
+        RwFile::read(&bytes, &Engine::default()).map_err(|e| format!("{}: {e}", path.display()))?;
     read.file
         .world()
         .cloned()
@@ -293,7 +293,10 @@ fn stats(path: &Path, as_json: bool) -> Result<(), String> {
         s.max_overlap_right * 100.0
     );
     if violations.is_empty() {
-        let _ = writeln!(out, "  valid (R-WI-A-5, R-WI-BOX-1/2, R-WI-W-2, limits, counts)");
+        let _ = writeln!(
+            out,
+            "  valid (R-WI-A-5, R-WI-BOX-1/2, R-WI-W-2, limits, counts)"
+        );
     } else {
         for v in &violations {
             let _ = writeln!(out, "  violation: {v}");

@@ -65,7 +65,9 @@ fn check_bsp(path: &Path, max_tris: usize, expected_tris: usize) -> rw_core::wor
 /// then the .bsp read back and validated.
 #[test]
 fn world_build_from_corpus_clump() {
-    let Some(root) = rw_corpus::root() else { return };
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
     let input = root.join("rwsdk37/examples/hanim1/models/clump.dff");
     let bytes = std::fs::read(&input).unwrap();
     let clump = RwFile::read(&bytes, &Engine::default()).unwrap();
@@ -103,7 +105,12 @@ fn world_build_from_obj_fixture() {
     let n = 30;
     for z in 0..=n {
         for x in 0..=n {
-            obj.push_str(&format!("v {x} {} {z}\nvt {} {}\n", (x * z) % 3, x as f32 / n as f32, z as f32 / n as f32));
+            obj.push_str(&format!(
+                "v {x} {} {z}\nvt {} {}\n",
+                (x * z) % 3,
+                x as f32 / n as f32,
+                z as f32 / n as f32
+            ));
         }
     }
     let id = |x: usize, z: usize| z * (n + 1) + x + 1;
@@ -138,7 +145,10 @@ fn world_build_from_obj_fixture() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("1800 triangles") && text.contains("sectors"), "{text}");
+    assert!(
+        text.contains("1800 triangles") && text.contains("sectors"),
+        "{text}"
+    );
     let w = check_bsp(&out, 300, 1800);
     assert_eq!(w.num_materials(), 2);
     let m0 = w.materials().next().unwrap();
@@ -156,11 +166,27 @@ fn world_build_from_obj_fixture() {
 /// WI-T20 through the CLI: `world stats --json` on the corpus worlds reproduces §3.1.
 #[test]
 fn world_stats_reproduces_corpus_tables() {
-    let Some(root) = rw_corpus::root() else { return };
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
     for (rel, planes, sectors, empty, dmax, maxt) in [
         ("rwsdk37/examples/collis1/models/world.bsp", 8, 9, 4, 6, 900),
-        ("rwsdk37/examples/lightmap/models/example.bsp", 36, 37, 15, 14, 987),
-        ("rwsdk37/viewers/wrldview/models/dungeon.bsp", 44, 45, 16, 14, 996),
+        (
+            "rwsdk37/examples/lightmap/models/example.bsp",
+            36,
+            37,
+            15,
+            14,
+            987,
+        ),
+        (
+            "rwsdk37/viewers/wrldview/models/dungeon.bsp",
+            44,
+            45,
+            16,
+            14,
+            996,
+        ),
     ] {
         let v = json_of(&rwkit(&["world", "stats", s(&root.join(rel)), "--json"]));
         assert_eq!(v["planes"], planes, "{rel}");
@@ -172,17 +198,26 @@ fn world_stats_reproduces_corpus_tables() {
         if rel.contains("lightmap") {
             let l = v["max_overlap_left"].as_f64().unwrap() * 100.0;
             let r = v["max_overlap_right"].as_f64().unwrap() * 100.0;
-            assert!((l - 24.3).abs() <= 0.1 && (r - 23.6).abs() <= 0.1, "{l} {r}");
+            assert!(
+                (l - 24.3).abs() <= 0.1 && (r - 23.6).abs() <= 0.1,
+                "{l} {r}"
+            );
         }
     }
-    let o = rwkit(&["world", "stats", s(&root.join("rwsdk37/examples/collis1/models/world.bsp"))]);
+    let o = rwkit(&[
+        "world",
+        "stats",
+        s(&root.join("rwsdk37/examples/collis1/models/world.bsp")),
+    ]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("planes 8 / sectors 9 (4 empty)"));
 }
 
 /// A corpus world rebuilt from its own triangles through the CLI is valid.
 #[test]
 fn world_build_from_bsp() {
-    let Some(root) = rw_corpus::root() else { return };
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
     let out = tmp("dungeon.bsp");
     let v = json_of(&rwkit(&[
         "world",
@@ -211,7 +246,9 @@ fn world_build_errors() {
     }
     let junk = tmp("junk.dff");
     std::fs::write(&junk, b"not a renderware file").unwrap();
-    assert!(!rwkit(&["world", "build", s(&junk), "-o", s(&out)]).status.success());
+    assert!(!rwkit(&["world", "build", s(&junk), "-o", s(&out)])
+        .status
+        .success());
     let empty_obj = tmp("empty.obj");
     std::fs::write(&empty_obj, "# nothing\n").unwrap();
     let o = rwkit(&["world", "build", s(&empty_obj), "-o", s(&out)]);
@@ -219,9 +256,25 @@ fn world_build_errors() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no triangles"));
     let tri = tmp("tri.obj");
     std::fs::write(&tri, "v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n").unwrap();
-    let o = rwkit(&["world", "build", s(&tri), "-o", s(&out), "--scheme", "bogus"]);
+    let o = rwkit(&[
+        "world",
+        "build",
+        s(&tri),
+        "-o",
+        s(&out),
+        "--scheme",
+        "bogus",
+    ]);
     assert!(!o.status.success());
-    let o = rwkit(&["world", "build", s(&tri), "-o", s(&out), "--max-sector-triangles", "0"]);
+    let o = rwkit(&[
+        "world",
+        "build",
+        s(&tri),
+        "-o",
+        s(&out),
+        "--max-sector-triangles",
+        "0",
+    ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("max_world_sector_polygons"));
     assert!(!out.exists());

@@ -37,6 +37,7 @@ struct Leaf {
 }
 
 /// Compresses the tree and assembles the world.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn assemble(
     root: Node,
     mut verts: Verts,
@@ -51,7 +52,10 @@ pub(crate) fn assemble(
     let mut leaves: Vec<Leaf> = Vec::new();
     let shape = collect(root, &mut leaves);
     if p.fix_t_junctions {
-        let mut tl: Vec<Vec<Tri>> = leaves.iter_mut().map(|l| std::mem::take(&mut l.tris)).collect();
+        let mut tl: Vec<Vec<Tri>> = leaves
+            .iter_mut()
+            .map(|l| std::mem::take(&mut l.tris))
+            .collect();
         report.t_junctions_fixed = tjunction::fix(&mut verts, &mut tl);
         for (l, t) in leaves.iter_mut().zip(tl) {
             l.tris = t;
@@ -112,9 +116,17 @@ pub(crate) fn assemble(
                 tris.len()
             )));
         }
-        s.vertices = local.iter().map(|&k| V3d::from_array(verts.pos[k as usize])).collect();
+        s.vertices = local
+            .iter()
+            .map(|&k| V3d::from_array(verts.pos[k as usize]))
+            .collect();
         if normals {
-            s.normals = Some(local.iter().map(|&k| pack_normal(verts.normal[k as usize])).collect());
+            s.normals = Some(
+                local
+                    .iter()
+                    .map(|&k| pack_normal(verts.normal[k as usize]))
+                    .collect(),
+            );
         }
         if prelit {
             s.prelit = Some(local.iter().map(|&k| verts.prelit[k as usize]).collect());

@@ -2,6 +2,9 @@
 //! selection (the schemes of §2.8), overlap limits, side assignment, clipping and the
 //! plane values leftValue/rightValue.
 
+// Loops over the three axes index several per-axis arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use rayon::prelude::*;
 use rw_core::types::{Rgba, V3d};
 
@@ -13,8 +16,8 @@ use super::scheme::{
 };
 use super::{
     Box3, BuildOptions, BuildReport, BuiltWorld, ImportError, ImportHooks, ImportWorld,
-    ProgressCallback,
-    ProgressMessage, Result, Scheme, VertSource, MAX_DEPTH, MAX_SECTOR_ELEMENTS, PLANE_EPSILON,
+    ProgressCallback, ProgressMessage, Result, Scheme, VertSource, MAX_DEPTH, MAX_SECTOR_ELEMENTS,
+    PLANE_EPSILON,
 };
 
 /// The fraction of the build box an empty-space cut must remove (RwDefault step 1).
@@ -229,11 +232,7 @@ pub(crate) fn run(
             limit: MAX_SIZE_SECTORS,
         });
     }
-    let has_alpha = import
-        .materials
-        .iter()
-        .map(|m| m.color.a < 255)
-        .collect();
+    let has_alpha = import.materials.iter().map(|m| m.color.a < 255).collect();
     let total = tris.len();
     let mut b = Builder {
         g: Geo {
@@ -318,7 +317,11 @@ fn calc_normals(v: &mut Verts, tris: &[Tri]) {
         }
         let len = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
         v.normal[i] = if len > 0.0 {
-            [(s[0] / len) as f32, (s[1] / len) as f32, (s[2] / len) as f32]
+            [
+                (s[0] / len) as f32,
+                (s[1] / len) as f32,
+                (s[2] / len) as f32,
+            ]
         } else {
             [0.0; 3]
         };
@@ -463,7 +466,9 @@ impl Builder<'_, '_> {
                         None
                     } else {
                         match selector {
-                            Selector::RwDefault => self.g.rw_default(&tris, &info, &b, &strict, false),
+                            Selector::RwDefault => {
+                                self.g.rw_default(&tris, &info, &b, &strict, false)
+                            }
                             Selector::Median => self.g.median(&tris, &info, &b, &strict),
                             Selector::Evaluate {
                                 iterator,
@@ -474,7 +479,13 @@ impl Builder<'_, '_> {
                                     if !self.g.admissible(part, &strict) {
                                         continue;
                                     }
-                                    let s = self.g.score(&tris, None, part, &b, self.g.limits(part, &b));
+                                    let s = self.g.score(
+                                        &tris,
+                                        None,
+                                        part,
+                                        &b,
+                                        self.g.limits(part, &b),
+                                    );
                                     if !self.g.progresses(&s, n, part, &b) {
                                         continue;
                                     }
@@ -547,7 +558,10 @@ impl Builder<'_, '_> {
             }
         }
         let centroid = |t: &Tri| -> f32 {
-            let s: f64 = t.v.iter().map(|&k| f64::from(self.g.v.pos[k as usize][a])).sum();
+            let s: f64 =
+                t.v.iter()
+                    .map(|&k| f64::from(self.g.v.pos[k as usize][a]))
+                    .sum();
             (s / 3.0) as f32
         };
         let mut keys: Vec<u32> = tris.iter().map(|t| key(centroid(t))).collect();
@@ -708,7 +722,12 @@ impl Builder<'_, '_> {
                 .round()
                 .clamp(0.0, 255.0) as u8
         };
-        let col = Rgba::new(lc(cp.r, cq.r), lc(cp.g, cq.g), lc(cp.b, cq.b), lc(cp.a, cq.a));
+        let col = Rgba::new(
+            lc(cp.r, cq.r),
+            lc(cp.g, cq.g),
+            lc(cp.b, cq.b),
+            lc(cp.a, cq.a),
+        );
         let id = self.g.v.pos.len() as u32;
         self.g.v.pos.push(pos);
         self.g.v.normal.push(n.to_array());
@@ -833,14 +852,15 @@ impl Geo<'_> {
         }
         // Counted exactly only where it decides the hard limit (more triangles than 65535
         // break it anyway).
-        let num_vertices = if 3 * tris.len() <= MAX_SECTOR_ELEMENTS || tris.len() > MAX_SECTOR_ELEMENTS {
-            3 * tris.len()
-        } else {
-            let mut ids: Vec<u32> = tris.iter().flat_map(|t| t.v).collect();
-            ids.par_sort_unstable();
-            ids.dedup();
-            ids.len()
-        };
+        let num_vertices =
+            if 3 * tris.len() <= MAX_SECTOR_ELEMENTS || tris.len() > MAX_SECTOR_ELEMENTS {
+                3 * tris.len()
+            } else {
+                let mut ids: Vec<u32> = tris.iter().flat_map(|t| t.v).collect();
+                ids.par_sort_unstable();
+                ids.dedup();
+                ids.len()
+            };
         BuildSectorInfo {
             bbox: b.to_bbox(),
             tight: (!tris.is_empty()).then(|| t.to_bbox()),
@@ -1070,14 +1090,33 @@ impl Geo<'_> {
                 continue;
             }
             let lo = (f64::from(tight.inf[a]) - f64::from(b.inf[a])) / e;
-            cuts.push((lo, a, 0, f32_round_down(f64::from(tight.inf[a]) - PLANE_EPSILON)));
+            cuts.push((
+                lo,
+                a,
+                0,
+                f32_round_down(f64::from(tight.inf[a]) - PLANE_EPSILON),
+            ));
             let hi = (f64::from(b.sup[a]) - f64::from(tight.sup[a])) / e;
-            cuts.push((hi, a, 1, f32_round_up(f64::from(tight.sup[a]) + PLANE_EPSILON)));
+            cuts.push((
+                hi,
+                a,
+                1,
+                f32_round_up(f64::from(tight.sup[a]) + PLANE_EPSILON),
+            ));
             let min_width = CULL_MIN_FRACTION * e;
-            if let Some((lower_max, width)) =
-                widest_gap(&ext.min[a], &ext.max[a], tight.inf[a], tight.sup[a], min_width)
-            {
-                cuts.push((width / e, a, 2, f32_round_up(f64::from(lower_max) + PLANE_EPSILON)));
+            if let Some((lower_max, width)) = widest_gap(
+                &ext.min[a],
+                &ext.max[a],
+                tight.inf[a],
+                tight.sup[a],
+                min_width,
+            ) {
+                cuts.push((
+                    width / e,
+                    a,
+                    2,
+                    f32_round_up(f64::from(lower_max) + PLANE_EPSILON),
+                ));
             }
         }
         cuts.retain(|c| c.0 >= CULL_MIN_FRACTION);
@@ -1087,7 +1126,7 @@ impl Geo<'_> {
                 axis: Axis::from_index(a),
                 value,
             };
-            if !(value > b.inf[a] && value < b.sup[a]) || !self.admissible(part, strict) {
+            if !(value > b.inf[a] && value < b.sup[a] && self.admissible(part, strict)) {
                 continue;
             }
             let s = self.score(tris, Some(&ext), part, b, self.limits(part, b));

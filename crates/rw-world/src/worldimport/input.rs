@@ -64,7 +64,9 @@ pub fn from_clump(clump: &Clump) -> Result<(ImportWorld, SourceContents), InputE
             )));
         };
         let Some(mt) = g.morph_targets.first() else {
-            return Err(InputError::Clump(format!("atomic {i}'s geometry has no morph target")));
+            return Err(InputError::Clump(format!(
+                "atomic {i}'s geometry has no morph target"
+            )));
         };
         let base_v = out.vertices.len() as i32;
         let base_m = out.materials.len() as i32;
@@ -156,7 +158,6 @@ pub fn from_obj_file(path: &Path) -> Result<(ImportWorld, SourceContents), Input
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let (models, mats) = tobj::load_obj(path, &opts)
         .map_err(|e| InputError::Obj(format!("{}: {e}", path.display())))?;
@@ -218,7 +219,8 @@ pub fn from_obj_file(path: &Path) -> Result<(ImportWorld, SourceContents), Input
                     model.name
                 )));
             }
-            out.triangles.push(ImportTriangle::new(idx.map(|x| base + x as i32), mat));
+            out.triangles
+                .push(ImportTriangle::new(idx.map(|x| base + x as i32), mat));
         }
     }
     Ok((out, contents))

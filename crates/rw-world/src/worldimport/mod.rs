@@ -15,11 +15,11 @@
 
 mod assemble;
 mod build;
-mod tjunction;
 pub mod input;
 pub mod params;
 pub mod scheme;
 pub mod stats;
+mod tjunction;
 pub mod validate;
 
 use std::time::Duration;
@@ -346,8 +346,7 @@ pub trait ImportHooks {
     /// `sectorSetVertexUserdata`: called once per output vertex, with its index.
     fn sector_set_vertex_userdata(&mut self, _ud: Option<u32>, _sector: usize, _index: usize) {}
     /// `sectorSetPolygonUserdata`: called once per output triangle, with its index.
-    fn sector_set_polygon_userdata(&mut self, _ud: Option<u32>, _sector: usize, _index: usize) {
-    }
+    fn sector_set_polygon_userdata(&mut self, _ud: Option<u32>, _sector: usize, _index: usize) {}
 }
 
 /// Options of [`build_world`] beyond the parameters: the partition scheme
@@ -380,8 +379,7 @@ pub fn build_world(
     validate_input(import)?;
     if params.generate_coll_trees {
         return Err(ImportError::Unsupported(
-            "generate_coll_trees: collision trees are built by rw_world's collision module"
-                .into(),
+            "generate_coll_trees: collision trees are built by rw_world's collision module".into(),
         ));
     }
     let mut out = build::run(import, &params, opts)?;

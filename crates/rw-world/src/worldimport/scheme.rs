@@ -177,9 +177,7 @@ pub struct SizeTerminator(pub f32);
 
 impl Terminator for SizeTerminator {
     fn terminate(&self, s: &BuildSectorInfo, _: &BuildStatus) -> bool {
-        Axis::ALL
-            .iter()
-            .all(|&a| s.extent(a) < f64::from(self.0))
+        Axis::ALL.iter().all(|&a| s.extent(a) < f64::from(self.0))
     }
 }
 
@@ -233,8 +231,8 @@ impl PartitionIterator for MiddleAxisIterator {
             .iter()
             .map(|&a| Partition {
                 axis: a,
-                value: ((f64::from(s.bbox.inf[a.index()]) + f64::from(s.bbox.sup[a.index()]))
-                    / 2.0) as f32,
+                value: ((f64::from(s.bbox.inf[a.index()]) + f64::from(s.bbox.sup[a.index()])) / 2.0)
+                    as f32,
             })
             .collect()
     }

@@ -301,12 +301,32 @@ impl WorldStats {
             median_triangles_non_empty: median,
             max_vertices: s.iter().map(|x| x.vertices).max().unwrap_or(0),
             planes_at_vertex: self.planes.iter().filter(|p| p.at_vertex).count(),
-            split_planes: self.planes.iter().filter(|p| p.kind == PlaneKind::Split).count(),
-            gap_planes: self.planes.iter().filter(|p| p.kind == PlaneKind::Gap).count(),
-            cull_planes: self.planes.iter().filter(|p| p.kind == PlaneKind::Cull).count(),
+            split_planes: self
+                .planes
+                .iter()
+                .filter(|p| p.kind == PlaneKind::Split)
+                .count(),
+            gap_planes: self
+                .planes
+                .iter()
+                .filter(|p| p.kind == PlaneKind::Gap)
+                .count(),
+            cull_planes: self
+                .planes
+                .iter()
+                .filter(|p| p.kind == PlaneKind::Cull)
+                .count(),
             offsets,
-            max_overlap_left: self.planes.iter().map(|p| p.overlap_left).fold(0.0, f64::max),
-            max_overlap_right: self.planes.iter().map(|p| p.overlap_right).fold(0.0, f64::max),
+            max_overlap_left: self
+                .planes
+                .iter()
+                .map(|p| p.overlap_left)
+                .fold(0.0, f64::max),
+            max_overlap_right: self
+                .planes
+                .iter()
+                .map(|p| p.overlap_right)
+                .fold(0.0, f64::max),
             planes_on_longest_axis: self.planes.iter().filter(|p| p.on_longest_axis).count(),
             axes,
         }

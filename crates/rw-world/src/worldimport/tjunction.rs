@@ -127,8 +127,12 @@ fn edge_vertex(v: &mut Verts, p: u32, q: u32, s: f64, k: u32) -> u32 {
     let id = v.pos.len() as u32;
     v.pos.push(v.pos[k as usize]);
     v.normal.push(n.to_array());
-    v.prelit
-        .push(Rgba::new(lc(cp.r, cq.r), lc(cp.g, cq.g), lc(cp.b, cq.b), lc(cp.a, cq.a)));
+    v.prelit.push(Rgba::new(
+        lc(cp.r, cq.r),
+        lc(cp.g, cq.g),
+        lc(cp.b, cq.b),
+        lc(cp.a, cq.a),
+    ));
     for set in 0..v.sets {
         let (a, b) = (v.uv(p, set), v.uv(q, set));
         v.uv.push([lerp(a[0], b[0]), lerp(a[1], b[1])]);

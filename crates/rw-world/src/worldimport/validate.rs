@@ -201,7 +201,12 @@ pub fn validate_with(world: &World, ulps: u32) -> Vec<Violation> {
         })
     };
     for &i in &flat.bad_types {
-        push("R-WI-A-5", Some(i), None, "plane type is not 0, 4 or 8".into());
+        push(
+            "R-WI-A-5",
+            Some(i),
+            None,
+            "plane type is not 0, 4 or 8".into(),
+        );
     }
     let le = |a: f32, b: f32| a <= b || within_ulps(a, b, ulps);
     for p in &flat.planes {
@@ -210,8 +215,7 @@ pub fn validate_with(world: &World, ulps: u32) -> Vec<Violation> {
         let rmin = extreme(&flat, &p.right, a, false);
         let want_l = lmax.map_or(p.value, |x| x.max(p.value));
         let want_r = rmin.map_or(p.value, |x| x.min(p.value));
-        if !within_ulps(p.left_value, want_l, ulps) || !within_ulps(p.right_value, want_r, ulps)
-        {
+        if !within_ulps(p.left_value, want_l, ulps) || !within_ulps(p.right_value, want_r, ulps) {
             push(
                 "R-WI-A-5",
                 Some(p.index),
@@ -238,7 +242,10 @@ pub fn validate_with(world: &World, ulps: u32) -> Vec<Violation> {
                 "R-WI-T-4",
                 Some(p.index),
                 None,
-                format!("plane at depth {} (more than {MAX_DEPTH} planes on a path)", p.depth),
+                format!(
+                    "plane at depth {} (more than {MAX_DEPTH} planes on a path)",
+                    p.depth
+                ),
             );
         }
     }
@@ -262,7 +269,10 @@ pub fn validate_with(world: &World, ulps: u32) -> Vec<Violation> {
                 "R-WI-T-3",
                 None,
                 Some(i),
-                format!("{nv} vertices, {} triangles (u16 limit 65535)", s.triangles_raw.len()),
+                format!(
+                    "{nv} vertices, {} triangles (u16 limit 65535)",
+                    s.triangles_raw.len()
+                ),
             );
         }
         for k in 0..s.triangles_raw.len() {
@@ -315,7 +325,10 @@ pub fn validate_with(world: &World, ulps: u32) -> Vec<Violation> {
                         "R-WI-BOX-1",
                         None,
                         Some(i),
-                        format!("empty sector's box {streamed:?} is not its cell {:?}", fs.cell),
+                        format!(
+                            "empty sector's box {streamed:?} is not its cell {:?}",
+                            fs.cell
+                        ),
                     );
                 }
             }
