@@ -1758,3 +1758,112 @@ fn hostile_random_soups_validate() {
         assert_valid(&back);
     }
 }
+
+/// The §6 cost of a world's tree, computed from the streamed tree: a leaf costs
+/// C_sector + n·C_tri (64 + n; 0 when empty), a plane C_trav + Σ SA(cell_c)/SA(cell)·C(c) +
+/// w_mat · (materials in both subtrees), with C_trav = 1, w_mat = 8.
+fn sah_cost(w: &World) -> f64 {
+    fn sa(b: &BBox) -> f64 {
+        let d = (b.sup - b.inf).as_dvec3();
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+    fn mats_of(s: &Sector, out: &mut Vec<u16>) {
+        match s {
+            Sector::Atomic(w) => {
+                for k in 0..w.triangle_count() {
+                    out.push(w.triangle(k).unwrap().1);
+                }
+            }
+            Sector::Plane(p) => {
+                mats_of(&p.left, out);
+                mats_of(&p.right, out);
+            }
+        }
+    }
+    fn cost(s: &Sector, cell: BBox) -> f64 {
+        match s {
+            Sector::Atomic(w) => {
+                let n = w.triangle_count() as f64;
+                if n > 0.0 {
+                    64.0 + n
+                } else {
+                    0.0
+                }
+            }
+            Sector::Plane(p) => {
+                let a = (p.plane_type / 4) as usize;
+                let mut lc = cell;
+                lc.sup[a] = p.left_value;
+                let mut rc = cell;
+                rc.inf[a] = p.right_value;
+                let (mut lm, mut rm) = (Vec::new(), Vec::new());
+                mats_of(&p.left, &mut lm);
+                mats_of(&p.right, &mut rm);
+                lm.sort_unstable();
+                lm.dedup();
+                rm.sort_unstable();
+                rm.dedup();
+                let both = lm.iter().filter(|m| rm.contains(m)).count() as f64;
+                let s0 = sa(&cell);
+                let (fl, fr) = if s0 > 0.0 {
+                    (sa(&lc) / s0, sa(&rc) / s0)
+                } else {
+                    (1.0, 1.0)
+                };
+                1.0 + fl * cost(&p.left, lc) + fr * cost(&p.right, rc) + 8.0 * both
+            }
+        }
+    }
+    cost(&w.root, w.bounding_box())
+}
+
+/// WI-T30 (§6): `Scheme::Sah` on a grid plus a dense 5,000-triangle statue: valid, ≤ 1024
+/// triangles per sector, and an SAH cost no higher than RwDefault's on the same input.
+#[test]
+fn wi_t30_sah_scheme() {
+    let mut imp = grid(100, 100, 1.0);
+    // The statue: a 50 × 50 wall of tiny quads at z = 50, x ∈ [49, 51], y ∈ [0, 2].
+    for iy in 0..50 {
+        for ix in 0..50 {
+            let (x, y) = (49.0 + ix as f32 * 0.04, iy as f32 * 0.04);
+            add_tri(
+                &mut imp,
+                [[x, y, 50.0], [x + 0.04, y, 50.0], [x, y + 0.04, 50.0]],
+                1,
+            );
+            add_tri(
+                &mut imp,
+                [
+                    [x + 0.04, y, 50.0],
+                    [x + 0.04, y + 0.04, 50.0],
+                    [x, y + 0.04, 50.0],
+                ],
+                1,
+            );
+        }
+    }
+    assert_eq!(imp.triangles.len(), 25_000);
+    let sah = build_scheme(&imp, &no_cond(), Scheme::Sah);
+    for s in sah.world.world_sectors() {
+        assert!(s.triangle_count() <= 1024);
+    }
+    let rw = build(&imp, &no_cond());
+    let (cs, cr) = (sah_cost(&sah.world), sah_cost(&rw.world));
+    assert!(cs <= cr, "SAH cost {cs} vs RwDefault {cr}");
+    eprintln!(
+        "WI-T30 cost: Sah {cs:.1}, RwDefault {cr:.1}; sectors {} vs {}",
+        sah.world.num_world_sectors, rw.world.num_world_sectors
+    );
+    let mut src: Vec<u32> = sah
+        .sources
+        .iter()
+        .flat_map(|s| s.tri_source.clone())
+        .collect();
+    src.sort_unstable();
+    src.dedup();
+    assert_eq!(
+        src.len(),
+        25_000,
+        "every triangle placed (some clipped into pieces)"
+    );
+}

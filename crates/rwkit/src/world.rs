@@ -32,7 +32,7 @@ pub enum WorldCommand {
         /// `worldSectorMaxSize`: the largest extent of a sector (default unlimited).
         #[arg(long)]
         max_sector_size: Option<f32>,
-        /// The partition scheme: `rwdefault` (RW-like, the default) or `median`.
+        /// The partition scheme: `rwdefault` (RW-like, the default), `median` or `sah`.
         #[arg(long, default_value = "rwdefault")]
         scheme: String,
         /// Print JSON instead of text.
@@ -116,7 +116,7 @@ fn build(
     as_json: bool,
 ) -> Result<(), String> {
     let scheme = Scheme::from_name(scheme_name)
-        .ok_or_else(|| format!("--scheme {scheme_name}: expected rwdefault or median"))?;
+        .ok_or_else(|| format!("--scheme {scheme_name}: expected rwdefault, median or sah"))?;
     let (imp, contents) = load(input_path)?;
     // World flags from what the source has: UV sets, prelight; normals are recomputed.
     let mut flags = WorldFlags::NORMALS | WorldFlags::LIGHT;

@@ -444,6 +444,7 @@ impl Builder<'_, '_> {
                 Scheme::RwDefault | Scheme::Guided(_) => {
                     self.g.rw_default(&tris, &info, &b, &strict, default_ok)
                 }
+                Scheme::Sah => self.g.sah(&tris, &info, &b, &strict, default_ok),
                 Scheme::Median => {
                     if default_ok {
                         None
@@ -1222,6 +1223,143 @@ impl Geo<'_> {
             }
         }
         h ^ (h >> 29)
+    }
+
+    /// `Scheme::Sah` (§6): surface-area cost on the cells, C(split) = C_trav +
+    /// Σ SA(cell_c)/SA(cell) · (C_sector + n_c·C_tri) + w_mat · (materials on both sides),
+    /// over the empty-space cuts, the widest gap per axis and 31 binned centroid boundaries
+    /// per axis snapped to vertex coordinates. A leaf when C_sector + n·C_tri is no more than
+    /// the best split and the R-WI-T-1 limits hold (`may_stop`).
+    fn sah(
+        &self,
+        tris: &[Tri],
+        info: &BuildSectorInfo,
+        b: &Box3,
+        strict: &Box3,
+        may_stop: bool,
+    ) -> Option<Partition> {
+        const C_TRAV: f64 = 1.0;
+        const C_TRI: f64 = 1.0;
+        const C_SECTOR: f64 = 64.0;
+        const W_MAT: f64 = 8.0;
+        let n = tris.len();
+        let tight = Box3::from_bbox(&info.tight?);
+        let ext = self.extents(tris);
+        let sample: Option<(Vec<Tri>, Extents)> = (n > SCORE_SAMPLE).then(|| {
+            let k = n.div_ceil(SCORE_SAMPLE) as u64;
+            let st: Vec<Tri> = tris
+                .iter()
+                .filter(|t| self.tri_hash(t) % k == 0)
+                .copied()
+                .collect();
+            let se = self.extents(&st);
+            (st, se)
+        });
+        let (stris, sext) = match &sample {
+            Some((t, e)) => (&t[..], e),
+            None => (tris, &ext),
+        };
+        let scale = n as f64 / stris.len().max(1) as f64;
+        let mut cands: Vec<Partition> = Vec::new();
+        for a in 0..3 {
+            let e = b.extent(a);
+            if e <= 0.0 {
+                continue;
+            }
+            let axis = Axis::from_index(a);
+            cands.push(Partition {
+                axis,
+                value: f32_round_down(f64::from(tight.inf[a]) - PLANE_EPSILON),
+            });
+            cands.push(Partition {
+                axis,
+                value: f32_round_up(f64::from(tight.sup[a]) + PLANE_EPSILON),
+            });
+            if let Some((lower_max, _)) = widest_gap(
+                &ext.min[a],
+                &ext.max[a],
+                tight.inf[a],
+                tight.sup[a],
+                0.01 * e,
+            ) {
+                cands.push(Partition {
+                    axis,
+                    value: f32_round_up(f64::from(lower_max) + PLANE_EPSILON),
+                });
+            }
+            let (mut cmin, mut cmax) = (f32::INFINITY, f32::NEG_INFINITY);
+            for t in stris {
+                let c: f64 =
+                    t.v.iter()
+                        .map(|&k| f64::from(self.v.pos[k as usize][a]))
+                        .sum();
+                let c = (c / 3.0) as f32;
+                cmin = cmin.min(c);
+                cmax = cmax.max(c);
+            }
+            if cmax > cmin {
+                for value in self.snapped_targets(stris, a, cmin, cmax, 31) {
+                    cands.push(Partition { axis, value });
+                }
+            }
+        }
+        cands.retain(|p| {
+            let a = p.axis.index();
+            p.value > b.inf[a] && p.value < b.sup[a] && self.admissible(*p, strict)
+        });
+        cands.sort_by(|x, y| x.axis.cmp(&y.axis).then(x.value.total_cmp(&y.value)));
+        cands.dedup();
+        let sa = |bx: &Box3| -> f64 {
+            let (dx, dy, dz) = (bx.extent(0), bx.extent(1), bx.extent(2));
+            2.0 * (dx * dy + dy * dz + dz * dx)
+        };
+        let sp = sa(b);
+        let eval = |part: &Partition| -> Option<f64> {
+            let s = self.score(stris, Some(sext), *part, b, self.limits(*part, b));
+            if sample.is_none() && !self.progresses(&s, n, *part, b) {
+                return None;
+            }
+            let a = part.axis.index();
+            let mut lb = *b;
+            lb.sup[a] = s.lmax.map_or(part.value, |x| x.max(part.value));
+            let mut rb = *b;
+            rb.inf[a] = s.rmin.map_or(part.value, |x| x.min(part.value));
+            let (fl, fr) = if sp > 0.0 {
+                (sa(&lb) / sp, sa(&rb) / sp)
+            } else {
+                (1.0, 1.0)
+            };
+            let (nl, nr) = (s.left_tris as f64 * scale, s.right_tris as f64 * scale);
+            let leaf = |k: f64| if k > 0.0 { C_SECTOR + k * C_TRI } else { 0.0 };
+            Some(
+                C_TRAV + fl * leaf(nl) + fr * leaf(nr) + W_MAT * s.stats.num_material_splits as f64,
+            )
+        };
+        let costs: Vec<Option<f64>> = if n > PARALLEL_MIN {
+            cands.par_iter().map(eval).collect()
+        } else {
+            cands.iter().map(eval).collect()
+        };
+        let mut ranked: Vec<(f64, Partition)> = cands
+            .iter()
+            .zip(costs)
+            .filter_map(|(p, c)| c.map(|c| (c, *p)))
+            .collect();
+        ranked.sort_by(|(ca, pa), (cb, pb)| {
+            ca.total_cmp(cb)
+                .then(pa.axis.cmp(&pb.axis))
+                .then(pa.value.total_cmp(&pb.value))
+        });
+        let leaf_cost = C_SECTOR + n as f64 * C_TRI;
+        if may_stop && ranked.first().is_none_or(|(c, _)| leaf_cost <= *c) {
+            return None;
+        }
+        ranked.into_iter().map(|(_, p)| p).find(|p| {
+            sample.is_none() || {
+                let s = self.score(tris, Some(&ext), *p, b, self.limits(*p, b));
+                self.progresses(&s, n, *p, b)
+            }
+        })
     }
 
     /// RwDefault step 2: targets `inf + i/(K+1)·extent`, i = 1..K, each snapped to the

@@ -394,6 +394,8 @@ pub enum Scheme {
     RwDefault,
     /// The longest axis of the tight box at the median vertex coordinate (fast previews).
     Median,
+    /// rwkit's surface-area-heuristic scheme (§6), a format-compatible modern builder.
+    Sah,
     /// `rwBUILDPARTITIONSELECTOR_GUIDED`: follow a guide tree (R-WI-G-1).
     Guided(GuideKdTree),
     /// `RtWorldImportSetBuildCallBacks`: a custom selector and terminator.
@@ -401,11 +403,12 @@ pub enum Scheme {
 }
 
 impl Scheme {
-    /// The scheme named `name` on the command line (`rwdefault`, `median`).
+    /// The scheme named `name` on the command line (`rwdefault`, `median`, `sah`).
     pub fn from_name(name: &str) -> Option<Scheme> {
         match name.to_ascii_lowercase().as_str() {
             "rwdefault" | "default" | "rw" => Some(Scheme::RwDefault),
             "median" => Some(Scheme::Median),
+            "sah" => Some(Scheme::Sah),
             _ => None,
         }
     }
