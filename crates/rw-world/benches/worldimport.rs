@@ -1,6 +1,6 @@
 //! RtWorldImportCreateWorld on generated terrain: a 708 × 708 height-field grid
 //! (1,002,528 triangles, 3 materials), default parameters without conditioning, with the
-//! `RwDefault` and `Median` schemes; plus a 200k-triangle terrain. The baseline is a plain
+//! `RwDefault` and `Median` schemes; plus a 200k-triangle terrain (`RwDefault`, `Sah`). The baseline is a plain
 //! O(n log n) pass over the same data measured in the same run: sorting the 3·n vertex
 //! x-coordinate keys of the triangles.
 
@@ -95,6 +95,20 @@ fn bench(c: &mut Criterion) {
     g.bench_function("rwdefault_200k", |b| {
         b.iter(|| {
             let r = build_world(&mid, &p, BuildOptions::default()).unwrap();
+            black_box(r.report.sectors)
+        })
+    });
+    g.bench_function("sah_200k", |b| {
+        b.iter(|| {
+            let r = build_world(
+                &mid,
+                &p,
+                BuildOptions {
+                    scheme: Scheme::Sah,
+                    ..BuildOptions::default()
+                },
+            )
+            .unwrap();
             black_box(r.report.sectors)
         })
     });
