@@ -1867,3 +1867,43 @@ fn wi_t30_sah_scheme() {
         "every triangle placed (some clipped into pieces)"
     );
 }
+
+/// `RtWorldImportCreateGeometry` (§1.1): one geometry with the used vertices in first-use
+/// order, the import's materials and meshes; more than 65535 vertices is an error.
+#[test]
+fn create_geometry_single_geometry() {
+    let imp = grid(10, 10, 1.0);
+    let g = rw_world::worldimport::create_geometry(&imp, &no_cond()).unwrap();
+    assert_eq!(g.vertex_count(), 121);
+    assert_eq!(g.triangles.len(), 200);
+    assert_eq!(
+        g.format & 0xFF,
+        0x3E,
+        "world flags 0x3C plus rpGEOMETRYPOSITIONS"
+    );
+    assert_eq!(g.num_tex_coord_sets(), 1);
+    assert_eq!(g.materials.len(), 3);
+    // First use: triangle 0 is (a, d, b) = grid vertices 0, 11, 1.
+    assert_eq!(g.triangles[0].vertices, [0, 1, 2]);
+    assert_eq!(g.morph_targets[0].vertices[1], V3d::new(0.0, 0.0, 1.0));
+    for (k, t) in g.triangles.iter().enumerate() {
+        assert_eq!(i32::from(t.material), imp.triangles[k].mat_index);
+    }
+    let mut mesh = g.mesh_header().unwrap().triangles();
+    let mut tris: Vec<([u32; 3], i32)> = g
+        .triangles
+        .iter()
+        .map(|t| (t.vertices.map(u32::from), i32::from(t.material)))
+        .collect();
+    mesh.sort();
+    tris.sort();
+    assert_eq!(mesh, tris);
+    let mut w = rw_core::stream::Writer::new();
+    g.write(&Engine::default(), &mut w).unwrap();
+    assert!(w.len() > 121 * 12);
+    let big = grid(300, 300, 1.0);
+    assert!(matches!(
+        rw_world::worldimport::create_geometry(&big, &no_cond()),
+        Err(ImportError::Assemble(_))
+    ));
+}

@@ -138,17 +138,12 @@ fn key(x: f32) -> u32 {
     }
 }
 
-/// Runs the whole build: steps 2–7 of §2.1.
-pub(crate) fn run(
+/// Steps 2–3 of §2.1: the build vertices and triangles, zero-area culling and normals.
+pub(crate) fn prepare(
     import: &ImportWorld,
     p: &Resolved,
-    opts: BuildOptions<'_>,
-) -> Result<BuiltWorld> {
-    let BuildOptions {
-        scheme,
-        progress,
-        hooks,
-    } = opts;
+    report: &mut BuildReport,
+) -> (Verts, Vec<Tri>) {
     let sets = p.sets;
     let nv = import.vertices.len();
     let mut verts = Verts {
@@ -170,7 +165,6 @@ pub(crate) fn run(
         verts.source.push(VertSource::Import(i as u32));
         verts.user.push(v.user_data);
     }
-    let mut report = BuildReport::default();
     // Step 2: conditioning. No RtGCond pipeline exists here (R-IMP-2); cullZeroAreaPolygons
     // is handled here.
     let mut tris = Vec::with_capacity(import.triangles.len());
@@ -191,6 +185,22 @@ pub(crate) fn run(
     if p.calc_normals {
         calc_normals(&mut verts, &tris);
     }
+    (verts, tris)
+}
+
+/// Runs the whole build: steps 2–7 of §2.1.
+pub(crate) fn run(
+    import: &ImportWorld,
+    p: &Resolved,
+    opts: BuildOptions<'_>,
+) -> Result<BuiltWorld> {
+    let BuildOptions {
+        scheme,
+        progress,
+        hooks,
+    } = opts;
+    let mut report = BuildReport::default();
+    let (verts, tris) = prepare(import, p, &mut report);
     // Step 4: world box (R-WI-BB-1/2).
     let mut world_box: Option<Box3> = None;
     for t in &tris {

@@ -15,6 +15,7 @@
 
 mod assemble;
 mod build;
+pub mod geometry;
 pub mod input;
 pub mod params;
 pub mod scheme;
@@ -28,6 +29,7 @@ use rw_core::material::Material;
 use rw_core::types::{BBox, Rgba, TexCoords, V3d};
 use rw_core::world::World;
 
+pub use geometry::create_geometry;
 pub use params::{ImportParams, WorldFlags};
 pub use scheme::Scheme;
 
