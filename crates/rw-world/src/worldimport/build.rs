@@ -763,6 +763,31 @@ impl Builder<'_, '_> {
     }
 }
 
+/// Scores the candidates (in parallel for nodes above `PARALLEL_MIN` triangles) and ranks
+/// the scored ones by the total order (cost, axis, value).
+fn rank(
+    cands: &[Partition],
+    n: usize,
+    eval: impl Fn(&Partition) -> Option<f64> + Sync,
+) -> Vec<(f64, Partition)> {
+    let costs: Vec<Option<f64>> = if n > PARALLEL_MIN {
+        cands.par_iter().map(&eval).collect()
+    } else {
+        cands.iter().map(&eval).collect()
+    };
+    let mut ranked: Vec<(f64, Partition)> = cands
+        .iter()
+        .zip(costs)
+        .filter_map(|(p, c)| c.map(|c| (c, *p)))
+        .collect();
+    ranked.sort_by(|(ca, pa), (cb, pb)| {
+        ca.total_cmp(cb)
+            .then(pa.axis.cmp(&pb.axis))
+            .then(pa.value.total_cmp(&pb.value))
+    });
+    ranked
+}
+
 /// Sends a progress message; a false answer aborts (R-WI-PR-1).
 pub(crate) fn notify(
     progress: &mut Option<ProgressCallback<'_>>,
@@ -1152,16 +1177,7 @@ impl Geo<'_> {
         // above SCORE_SAMPLE triangles score on a sample chosen by a hash of each triangle's
         // positions (so it does not depend on input order); the winner is then the best
         // sampled candidate whose exact statistics make progress.
-        let sample: Option<(Vec<Tri>, Extents)> = (n > SCORE_SAMPLE).then(|| {
-            let k = n.div_ceil(SCORE_SAMPLE) as u64;
-            let st: Vec<Tri> = tris
-                .iter()
-                .filter(|t| self.tri_hash(t) % k == 0)
-                .copied()
-                .collect();
-            let se = self.extents(&st);
-            (st, se)
-        });
+        let sample = self.sample(tris);
         let (stris, sext) = match &sample {
             Some((t, e)) => (&t[..], e),
             None => (tris, &ext),
@@ -1200,27 +1216,42 @@ impl Geo<'_> {
             }
             Some(cost(&s, sn))
         };
-        let costs: Vec<Option<f64>> = if n > PARALLEL_MIN {
-            cands.par_iter().map(eval).collect()
-        } else {
-            cands.iter().map(eval).collect()
-        };
-        let mut ranked: Vec<(f64, Partition)> = cands
-            .iter()
-            .zip(costs)
-            .filter_map(|(p, c)| c.map(|c| (c, *p)))
-            .collect();
-        ranked.sort_by(|(ca, pa), (cb, pb)| {
-            ca.total_cmp(cb)
-                .then(pa.axis.cmp(&pb.axis))
-                .then(pa.value.total_cmp(&pb.value))
-        });
-        if sample.is_none() {
-            return ranked.first().map(|(_, p)| *p);
-        }
+        let ranked = rank(&cands, n, eval);
+        self.first_progressing(ranked, sample.is_some(), tris, &ext, b)
+    }
+
+    /// Nodes above `SCORE_SAMPLE` triangles: the triangles whose position hash is ≡ 0 mod
+    /// ⌈n / SCORE_SAMPLE⌉ (independent of input order), with their extents.
+    fn sample(&self, tris: &[Tri]) -> Option<(Vec<Tri>, Extents)> {
+        let n = tris.len();
+        (n > SCORE_SAMPLE).then(|| {
+            let k = n.div_ceil(SCORE_SAMPLE) as u64;
+            let st: Vec<Tri> = tris
+                .iter()
+                .filter(|t| self.tri_hash(t) % k == 0)
+                .copied()
+                .collect();
+            let se = self.extents(&st);
+            (st, se)
+        })
+    }
+
+    /// The best ranked candidate; when it was scored on a sample, the best whose exact
+    /// statistics make progress.
+    fn first_progressing(
+        &self,
+        ranked: Vec<(f64, Partition)>,
+        sampled: bool,
+        tris: &[Tri],
+        ext: &Extents,
+        b: &Box3,
+    ) -> Option<Partition> {
+        let n = tris.len();
         ranked.into_iter().map(|(_, p)| p).find(|p| {
-            let s = self.score(tris, Some(&ext), *p, b, self.limits(*p, b));
-            self.progresses(&s, n, *p, b)
+            !sampled || {
+                let s = self.score(tris, Some(ext), *p, b, self.limits(*p, b));
+                self.progresses(&s, n, *p, b)
+            }
         })
     }
 
@@ -1255,16 +1286,7 @@ impl Geo<'_> {
         let n = tris.len();
         let tight = Box3::from_bbox(&info.tight?);
         let ext = self.extents(tris);
-        let sample: Option<(Vec<Tri>, Extents)> = (n > SCORE_SAMPLE).then(|| {
-            let k = n.div_ceil(SCORE_SAMPLE) as u64;
-            let st: Vec<Tri> = tris
-                .iter()
-                .filter(|t| self.tri_hash(t) % k == 0)
-                .copied()
-                .collect();
-            let se = self.extents(&st);
-            (st, se)
-        });
+        let sample = self.sample(tris);
         let (stris, sext) = match &sample {
             Some((t, e)) => (&t[..], e),
             None => (tris, &ext),
@@ -1345,31 +1367,12 @@ impl Geo<'_> {
                 C_TRAV + fl * leaf(nl) + fr * leaf(nr) + W_MAT * s.stats.num_material_splits as f64,
             )
         };
-        let costs: Vec<Option<f64>> = if n > PARALLEL_MIN {
-            cands.par_iter().map(eval).collect()
-        } else {
-            cands.iter().map(eval).collect()
-        };
-        let mut ranked: Vec<(f64, Partition)> = cands
-            .iter()
-            .zip(costs)
-            .filter_map(|(p, c)| c.map(|c| (c, *p)))
-            .collect();
-        ranked.sort_by(|(ca, pa), (cb, pb)| {
-            ca.total_cmp(cb)
-                .then(pa.axis.cmp(&pb.axis))
-                .then(pa.value.total_cmp(&pb.value))
-        });
+        let ranked = rank(&cands, n, eval);
         let leaf_cost = C_SECTOR + n as f64 * C_TRI;
         if may_stop && ranked.first().is_none_or(|(c, _)| leaf_cost <= *c) {
             return None;
         }
-        ranked.into_iter().map(|(_, p)| p).find(|p| {
-            sample.is_none() || {
-                let s = self.score(tris, Some(&ext), *p, b, self.limits(*p, b));
-                self.progresses(&s, n, *p, b)
-            }
-        })
+        self.first_progressing(ranked, sample.is_some(), tris, &ext, b)
     }
 
     /// RwDefault step 2: targets `inf + i/(K+1)·extent`, i = 1..K, each snapped to the
