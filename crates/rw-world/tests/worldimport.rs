@@ -1907,3 +1907,22 @@ fn create_geometry_single_geometry() {
         Err(ImportError::Assemble(_))
     ));
 }
+
+/// R-WI-G-1 with a bad guide: a plane outside the build sector's strict cell is an error.
+#[test]
+fn guided_plane_outside_its_cell_is_an_error() {
+    let imp = grid(10, 10, 1.0);
+    let s = guide(world_box_of(&imp), &[(Axis::X, 5.0), (Axis::X, 7.0)]);
+    let r = build_world(
+        &imp,
+        &no_cond(),
+        BuildOptions {
+            scheme: s,
+            ..BuildOptions::default()
+        },
+    );
+    assert!(matches!(
+        r,
+        Err(ImportError::InvalidGuide { axis: Axis::X, .. })
+    ));
+}

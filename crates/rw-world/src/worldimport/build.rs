@@ -532,7 +532,6 @@ impl Builder<'_, '_> {
             Ok(())
         } else {
             Err(ImportError::InvalidGuide {
-                index: 0,
                 axis: part.axis,
                 value: part.value,
             })

@@ -216,10 +216,8 @@ pub enum ImportError {
         limit: f64,
     },
     /// A guide tree's plane lies outside the build sector it applies to.
-    #[error("guide partition {index} ({axis:?} = {value}) lies outside its build sector")]
+    #[error("guide partition {axis:?} = {value} lies outside its build sector's strict cell")]
     InvalidGuide {
-        /// Pre-order index of the guide node.
-        index: usize,
         /// Its axis.
         axis: scheme::Axis,
         /// Its value.
