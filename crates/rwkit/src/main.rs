@@ -14,10 +14,11 @@ mod dmorph;
 mod export;
 mod info;
 mod morph;
-mod plugins;
 mod pick;
+mod plugins;
 mod pose;
 mod uvanim;
+mod world;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
 #[derive(Parser)]
@@ -165,6 +166,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Build BSP worlds (RtWorldImport) and measure them: `world build`, `world stats`.
+    World {
+        #[command(subcommand)]
+        command: world::WorldCommand,
+    },
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -242,6 +248,7 @@ fn main() -> ExitCode {
             },
             json,
         ),
+        Command::World { command } => world::run(command),
         Command::Convert {
             input,
             output,
