@@ -19,6 +19,7 @@ pub mod material;
 pub mod pipeline;
 pub mod renderer;
 pub mod scene;
+pub mod sample;
 pub mod skin;
 pub mod state;
 pub mod texture;

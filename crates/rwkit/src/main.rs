@@ -12,6 +12,7 @@ mod convert;
 mod export;
 mod info;
 mod pose;
+mod render;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
 #[derive(Parser)]
@@ -65,6 +66,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Draw a clump or world headless (wgpu, Vulkan) into a PNG: `render FILE -o OUT.png`,
+    /// `render --sample -o OUT.png`.
+    Render(render::RenderArgs),
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -90,6 +94,7 @@ fn main() -> ExitCode {
             time,
             json,
         } => pose::run(&clump, &anim, time, json),
+        Command::Render(args) => render::run(&args),
         Command::Convert {
             input,
             output,
