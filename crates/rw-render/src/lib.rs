@@ -15,6 +15,7 @@ pub mod camera;
 pub mod device;
 pub mod error;
 pub mod light;
+pub mod load;
 pub mod material;
 pub mod pipeline;
 pub mod renderer;

@@ -233,3 +233,16 @@ pub fn lights_for_sector(
     }
     finish(ambient, any_ambient, dirs, locals, cap)
 }
+
+/// The default lights of `rwkit render` and the corpus images: ambient 0.3 and a white
+/// directional light of 0.8 travelling along the camera's view direction, tilted down and
+/// towards the image's right (so it comes from above-left of the viewer).
+pub fn viewer_lights(cam: &crate::camera::RenderCamera) -> Vec<SceneLight> {
+    let m = cam.orthonormal_ltm().0;
+    // +right is the image's left: subtracting it moves the travel direction image-rightwards.
+    let d = m.at - 0.6 * m.up - 0.4 * m.right;
+    vec![
+        SceneLight::ambient(Vec3::splat(0.3)),
+        SceneLight::directional(d, Vec3::splat(0.8)),
+    ]
+}

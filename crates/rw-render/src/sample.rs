@@ -102,7 +102,7 @@ pub fn sample_scene(time: f32, width: u32, height: u32) -> Result<Scene> {
     textures.reader.current = Some(checker_dictionary()?);
     let mut cam = RenderCamera::default();
     cam.set_horizontal_fov(45.0, width, height);
-    cam.look_at(Vec3::new(1.6, 1.4, 2.6), Vec3::new(0.0, 0.1, 0.0), Vec3::Y)?;
+    cam.look_at(Vec3::new(2.2, 1.9, 3.4), Vec3::new(0.0, 0.2, 0.0), Vec3::Y)?;
     cam.near = 0.5;
     cam.far = 20.0;
     let mut scene = Scene::new(cam);

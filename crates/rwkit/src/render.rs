@@ -4,19 +4,13 @@
 //! writes the image as PNG through a temporary file renamed into place.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use clap::Args;
 use glam::Vec3;
-use rw_anim::anim::PlayableAnimation;
-use rw_anim::stdkey::HAnimInterpFrame;
-use rw_anim::{hanim, skin};
-use rw_core::texture_read::TextureDictionary;
 use rw_core::types::Rgba;
-use rw_core::{Engine, Object, RwFile};
 use rw_render::light::SceneLight;
-use rw_render::skin::AnimatedClump;
-use rw_render::{RenderCamera, Renderer, Scene, TextureSource};
+use rw_render::load::{load_scene, LoadOptions};
+use rw_render::{RenderCamera, Renderer, Scene};
 
 /// Arguments of `rwkit render`.
 #[derive(Args, Debug)]
@@ -54,15 +48,6 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(short, long)]
     pub output: PathBuf,
-}
-
-fn engine() -> Result<Engine, String> {
-    let mut e = Engine::init();
-    hanim::attach(&mut e).map_err(|e| e.to_string())?;
-    skin::attach(&mut e).map_err(|e| e.to_string())?;
-    e.open().map_err(|e| e.to_string())?;
-    e.start().map_err(|e| e.to_string())?;
-    Ok(e)
 }
 
 /// `WxH` → (W, H), each 1..=16384.
@@ -127,82 +112,22 @@ pub fn parse_light(s: &str) -> Result<SceneLight, String> {
     }
 }
 
-/// The default lights: ambient 0.3 and a white directional 0.8 travelling along the camera's
-/// view direction tilted down and to the right (light from above-left of the viewer).
-pub fn default_lights(cam: &RenderCamera) -> Vec<SceneLight> {
-    let m = cam.orthonormal_ltm().0;
-    // +right is the image's left: subtracting it moves the travel direction image-rightwards.
-    let d = m.at - 0.6 * m.up - 0.4 * m.right;
-    vec![
-        SceneLight::ambient(Vec3::splat(0.3)),
-        SceneLight::directional(d, Vec3::splat(0.8)),
-    ]
-}
-
-fn read_playable(path: &Path) -> Result<Arc<dyn PlayableAnimation<HAnimInterpFrame>>, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let a = crate::anim::registry()?
-        .read_anm(&bytes)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    a.into_playable()
-        .ok_or_else(|| format!("{}: not an HAnim animation", path.display()))
-}
-
-/// Builds the scene the arguments describe (everything but the camera and lights).
+/// Builds the scene of a file (everything but the camera and lights).
 fn file_scene(a: &RenderArgs, file: &Path) -> Result<Scene, String> {
-    let e = engine()?;
-    let bytes = std::fs::read(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let read = RwFile::read(&bytes, &e).map_err(|e| format!("{}: {e}", file.display()))?;
+    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
     let dir = file.parent().unwrap_or(Path::new("."));
-    let path = match &a.textures {
-        Some(t) => t.display().to_string(),
-        None => format!("{};{}", dir.display(), dir.join("textures").display()),
+    let opts = LoadOptions {
+        txd: a.txd.as_deref().map(read).transpose()?,
+        image_path: match &a.textures {
+            Some(t) => t.display().to_string(),
+            None => format!("{};{}", dir.display(), dir.join("textures").display()),
+        },
+        anim: match &a.anim {
+            Some(p) => Some((read(p)?, a.time)),
+            None => None,
+        },
     };
-    let mut textures = TextureSource::with_path(&path);
-    if let Some(txd) = &a.txd {
-        let b = std::fs::read(txd).map_err(|e| format!("{}: {e}", txd.display()))?;
-        let r = RwFile::read(&b, &e).map_err(|e| format!("{}: {e}", txd.display()))?;
-        let d = r
-            .file
-            .objects
-            .iter()
-            .find_map(|o| match o {
-                Object::TexDictionary(d) => Some(d),
-                _ => None,
-            })
-            .ok_or_else(|| format!("{}: no texture dictionary", txd.display()))?;
-        let (dict, skipped) = TextureDictionary::from_stream(d);
-        for s in skipped {
-            eprintln!("rwkit: warning: texture '{s}' in {} cannot be decoded; skipped", txd.display());
-        }
-        textures.reader.current = Some(dict);
-    }
-    let mut scene = Scene::new(RenderCamera::default());
-    let mut found = false;
-    for o in read.file.objects {
-        match o {
-            Object::Clump(c) => {
-                let mut ac = AnimatedClump::new(*c).map_err(|e| e.to_string())?;
-                if let Some(anm) = &a.anim {
-                    ac.set_animation(read_playable(anm)?)
-                        .map_err(|e| format!("{}: {e}", anm.display()))?;
-                    ac.set_time(a.time).map_err(|e| e.to_string())?;
-                }
-                ac.update().map_err(|e| e.to_string())?;
-                ac.add_to_scene(&mut scene, &mut textures, true);
-                found = true;
-            }
-            Object::World(w) => {
-                scene.set_world(&w, &mut textures);
-                found = true;
-            }
-            _ => {}
-        }
-    }
-    if !found {
-        return Err(format!("{}: neither a clump nor a world", file.display()));
-    }
-    Ok(scene)
+    load_scene(&read(file)?, &opts).map_err(|e| format!("{}: {e}", file.display()))
 }
 
 /// Runs `rwkit render`.
@@ -239,7 +164,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     if !lights.is_empty() {
         scene.lights = lights;
     } else if !a.sample {
-        scene.lights = default_lights(&scene.camera);
+        scene.lights = rw_render::light::viewer_lights(&scene.camera);
     }
     let mut r = Renderer::headless().map_err(|e| e.to_string())?;
     let (img, frame) = r
