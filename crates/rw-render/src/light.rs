@@ -144,7 +144,13 @@ fn enumeration(lights: &[SceneLight]) -> impl Iterator<Item = &SceneLight> {
     lights.iter().rev()
 }
 
-fn finish(ambient: Vec3, any_ambient: bool, dirs: Vec<SceneLight>, locals: Vec<SceneLight>, cap: usize) -> LightList {
+fn finish(
+    ambient: Vec3,
+    any_ambient: bool,
+    dirs: Vec<SceneLight>,
+    locals: Vec<SceneLight>,
+    cap: usize,
+) -> LightList {
     let any = any_ambient || !dirs.is_empty() || !locals.is_empty();
     let mut lights = dirs;
     lights.extend(locals);

@@ -71,9 +71,9 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
             .ok_or_else(|| RenderError::Scene("txd: no texture dictionary".into()))?;
         let (dict, skipped) = TextureDictionary::from_stream(d);
         for s in skipped {
-            scene
-                .warnings
-                .push(format!("texture '{s}' cannot be decoded (unsupported raster); skipped"));
+            scene.warnings.push(format!(
+                "texture '{s}' cannot be decoded (unsupported raster); skipped"
+            ));
         }
         textures.reader.current = Some(dict);
     }
@@ -102,7 +102,9 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
         }
     }
     if !found {
-        return Err(RenderError::Scene("the file holds neither a clump nor a world".into()));
+        return Err(RenderError::Scene(
+            "the file holds neither a clump nor a world".into(),
+        ));
     }
     Ok(scene)
 }

@@ -128,14 +128,19 @@ impl Pipelines {
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("rw default"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&draw_layout), Some(&texture_layout)],
+            bind_group_layouts: &[
+                Some(&frame_layout),
+                Some(&draw_layout),
+                Some(&texture_layout),
+            ],
             immediate_size: 0,
         });
-        let clear_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("rw clear"),
-            bind_group_layouts: &[Some(&clear_layout)],
-            immediate_size: 0,
-        });
+        let clear_pipeline_layout =
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("rw clear"),
+                bind_group_layouts: &[Some(&clear_layout)],
+                immediate_size: 0,
+            });
         let module = |label: &str, src: String| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(label),

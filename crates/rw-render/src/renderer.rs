@@ -119,7 +119,11 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
     frame.frame = Some(FrameUniform {
         view: cols(scene.camera.view_matrix()),
         fog: [
-            if st.fog { st.fog_type as u32 as f32 } else { 0.0 },
+            if st.fog {
+                st.fog_type as u32 as f32
+            } else {
+                0.0
+            },
             scene.camera.fog_plane,
             scene.camera.far,
             st.fog_density,
@@ -137,7 +141,7 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
         let Some(mesh) = g.meshes.get(unit.mesh) else {
             continue;
         };
-        if !base.contains_key(&unit.source) {
+        if let std::collections::hash_map::Entry::Vacant(slot) = base.entry(unit.source) {
             let b = frame.vertices.len() as i32;
             push_vertices(&mut frame.vertices, g);
             let has_normals = g.normals.is_some();
@@ -173,7 +177,7 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
                     (l, Mat4::IDENTITY)
                 }
             };
-            base.insert(unit.source, (b, lights, world));
+            slot.insert((b, lights, world));
         }
         let (b, lights, world) = &base[&unit.source];
         let mat = mats.get(mesh.material).unwrap_or(&default_material);
@@ -223,8 +227,18 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
                 u32::from(st.alpha_ref),
                 if lit { lights.lights.len() as u32 } else { 0 },
             ],
-            uv0: [mat.uv_matrix[0][0], mat.uv_matrix[0][1], mat.uv_matrix[0][2], 0.0],
-            uv1: [mat.uv_matrix[1][0], mat.uv_matrix[1][1], mat.uv_matrix[1][2], 0.0],
+            uv0: [
+                mat.uv_matrix[0][0],
+                mat.uv_matrix[0][1],
+                mat.uv_matrix[0][2],
+                0.0,
+            ],
+            uv1: [
+                mat.uv_matrix[1][0],
+                mat.uv_matrix[1][1],
+                mat.uv_matrix[1][2],
+                0.0,
+            ],
             border: rgba_f32(st.border_color),
             border_axes: [u32::from(bu), u32::from(bv), 0, 0],
             lights: light_uniforms(lights),
@@ -402,7 +416,13 @@ impl Renderer {
 
     /// `RwCameraClear(camera, colour, mode)` (§1.10): IMAGE sets every pixel of `rect` (x, y,
     /// w, h; the whole target when `None`) to the colour, alpha included; Z sets depth to 1.
-    pub fn clear(&mut self, target: &Target, color: Rgba, mode: u32, rect: Option<(u32, u32, u32, u32)>) -> Result<()> {
+    pub fn clear(
+        &mut self,
+        target: &Target,
+        color: Rgba,
+        mode: u32,
+        rect: Option<(u32, u32, u32, u32)>,
+    ) -> Result<()> {
         let image = mode & CLEAR_IMAGE != 0;
         let z = mode & CLEAR_Z != 0;
         if !image && !z {
@@ -558,8 +578,20 @@ impl Renderer {
         let device = self.gpu.device.clone();
         let vsize = std::mem::size_of_val(&frame.vertices[..]) as u64;
         let isize = std::mem::size_of_val(&frame.indices[..]) as u64;
-        Self::ensure_buffer(&device, &mut self.vbuf, align(vsize, 4), wgpu::BufferUsages::VERTEX, "rw vertices");
-        Self::ensure_buffer(&device, &mut self.ibuf, align(isize, 4), wgpu::BufferUsages::INDEX, "rw indices");
+        Self::ensure_buffer(
+            &device,
+            &mut self.vbuf,
+            align(vsize, 4),
+            wgpu::BufferUsages::VERTEX,
+            "rw vertices",
+        );
+        Self::ensure_buffer(
+            &device,
+            &mut self.ibuf,
+            align(isize, 4),
+            wgpu::BufferUsages::INDEX,
+            "rw indices",
+        );
         let dsize = DRAW_UNIFORM_STRIDE * frame.draws.len() as u64;
         if self.draw_buf.as_ref().is_none_or(|(_, _, s)| *s < dsize) {
             let size = dsize.max(DRAW_UNIFORM_STRIDE * 16).next_power_of_two();
@@ -619,13 +651,18 @@ impl Renderer {
                     if d.index_count == 0 {
                         continue;
                     }
-                    let (Some(p), Some(tbg)) = (pipelines.get(&d.key), bind_groups.get(&groups[i])) else {
+                    let (Some(p), Some(tbg)) = (pipelines.get(&d.key), bind_groups.get(&groups[i]))
+                    else {
                         continue;
                     };
                     pass.set_pipeline(p);
                     pass.set_bind_group(1, dbg, &[(i as u64 * DRAW_UNIFORM_STRIDE) as u32]);
                     pass.set_bind_group(2, tbg, &[]);
-                    pass.draw_indexed(d.first_index..d.first_index + d.index_count, d.base_vertex, 0..1);
+                    pass.draw_indexed(
+                        d.first_index..d.first_index + d.index_count,
+                        d.base_vertex,
+                        0..1,
+                    );
                 }
             }
             q.submit([enc.finish()]);
@@ -646,7 +683,13 @@ impl Renderer {
 
     /// One whole frame: a `width × height` target cleared to `clear` (image and Z), the scene
     /// drawn, the image read back.
-    pub fn render(&mut self, scene: &Scene, width: u32, height: u32, clear: Rgba) -> Result<(RgbaImage, PreparedFrame)> {
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        clear: Rgba,
+    ) -> Result<(RgbaImage, PreparedFrame)> {
         scene.camera.validate()?;
         let t = self.create_target(width, height)?;
         self.clear(&t, clear, CLEAR_IMAGE | CLEAR_Z, None)?;
@@ -654,9 +697,18 @@ impl Renderer {
         Ok((self.read_color(&t)?, f))
     }
 
-    fn read_back(&self, texture: &wgpu::Texture, aspect: wgpu::TextureAspect, w: u32, h: u32) -> Result<Vec<u8>> {
+    fn read_back(
+        &self,
+        texture: &wgpu::Texture,
+        aspect: wgpu::TextureAspect,
+        w: u32,
+        h: u32,
+    ) -> Result<Vec<u8>> {
         let row = 4 * w;
-        let padded = align(u64::from(row), u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)) as u32;
+        let padded = align(
+            u64::from(row),
+            u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT),
+        ) as u32;
         let gpu = &self.gpu;
         let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("rw readback"),
@@ -713,7 +765,12 @@ impl Renderer {
 
     /// The camera raster's pixels (`RwRasterLock` on the camera raster), row 0 at the top.
     pub fn read_color(&self, target: &Target) -> Result<RgbaImage> {
-        let pixels = self.read_back(&target.color, wgpu::TextureAspect::All, target.width, target.height)?;
+        let pixels = self.read_back(
+            &target.color,
+            wgpu::TextureAspect::All,
+            target.width,
+            target.height,
+        )?;
         Ok(RgbaImage {
             width: target.width,
             height: target.height,
@@ -723,7 +780,12 @@ impl Renderer {
 
     /// The Z raster's values (0 near … 1 far), row 0 at the top.
     pub fn read_depth(&self, target: &Target) -> Result<Vec<f32>> {
-        let bytes = self.read_back(&target.depth, wgpu::TextureAspect::DepthOnly, target.width, target.height)?;
+        let bytes = self.read_back(
+            &target.depth,
+            wgpu::TextureAspect::DepthOnly,
+            target.width,
+            target.height,
+        )?;
         Ok(bytes
             .chunks_exact(4)
             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))

@@ -50,9 +50,15 @@ pub fn skinned_cube() -> Result<Clump> {
         .iter()
         .map(|v| {
             if v.y > 0.0 {
-                (MatrixWeights::new([0.75, 0.25, 0.0, 0.0]), pack_indices(1, 0, 0, 0))
+                (
+                    MatrixWeights::new([0.75, 0.25, 0.0, 0.0]),
+                    pack_indices(1, 0, 0, 0),
+                )
             } else {
-                (MatrixWeights::new([1.0, 0.0, 0.0, 0.0]), pack_indices(0, 0, 0, 0))
+                (
+                    MatrixWeights::new([1.0, 0.0, 0.0, 0.0]),
+                    pack_indices(0, 0, 0, 0),
+                )
             }
         })
         .unzip();
@@ -69,7 +75,11 @@ pub fn checker_dictionary() -> Result<TextureDictionary> {
     for (i, p) in l.pixels.chunks_exact_mut(4).enumerate() {
         let (x, y) = (i % 64, i / 64);
         let on = ((x / 8) + (y / 8)) % 2 == 0;
-        p.copy_from_slice(if on { &[230, 180, 40, 255] } else { &[40, 90, 200, 255] });
+        p.copy_from_slice(if on {
+            &[230, 180, 40, 255]
+        } else {
+            &[40, 90, 200, 255]
+        });
     }
     let mut d = TextureDictionary::new();
     d.add_texture(Arc::new(LoadedTexture {

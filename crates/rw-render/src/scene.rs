@@ -231,14 +231,30 @@ impl DrawAtomic {
     /// `RpAtomicGetWorldBoundingSphere`: the sphere of the transformed vertices' box centre
     /// (the geometry's own sphere is not trusted for skinned vertices).
     pub fn world_bounding_sphere(&self) -> Sphere {
-        let pts: Vec<Vec3> = self
+        let ok = |p: &&Vec3| p.is_finite();
+        let mut it = self.geometry.positions.iter().filter(ok);
+        let Some(first) = it.next() else {
+            return Sphere::default();
+        };
+        let first = self.ltm.transform_point(*first);
+        let (mut inf, mut sup) = (first, first);
+        for &p in it {
+            let q = self.ltm.transform_point(p);
+            inf = inf.min(q);
+            sup = sup.max(q);
+        }
+        let center = (inf + sup) * 0.5;
+        let r2 = self
             .geometry
             .positions
             .iter()
-            .filter(|p| p.is_finite())
-            .map(|&p| self.ltm.transform_point(p))
-            .collect();
-        bounding_sphere(&pts)
+            .filter(ok)
+            .map(|&p| (self.ltm.transform_point(p) - center).length_squared())
+            .fold(0.0f32, f32::max);
+        Sphere {
+            center,
+            radius: r2.sqrt(),
+        }
     }
 }
 
@@ -354,7 +370,11 @@ impl TextureSource {
 
     /// A material texture's raster ready for upload; `None` (with a warning) when the name
     /// is found in neither the dictionary nor the image path, or its raster cannot be used.
-    pub fn resolve(&mut self, t: &Texture, warnings: &mut Vec<String>) -> Option<Arc<RenderTexture>> {
+    pub fn resolve(
+        &mut self,
+        t: &Texture,
+        warnings: &mut Vec<String>,
+    ) -> Option<Arc<RenderTexture>> {
         let name = t.name.text();
         let Some(loaded) = self.reader.resolve(t) else {
             warnings.push(format!(
@@ -378,7 +398,11 @@ impl TextureSource {
     }
 
     /// The materials of a material list with their textures resolved.
-    pub fn materials(&mut self, list: &MaterialList, warnings: &mut Vec<String>) -> Vec<DrawMaterial> {
+    pub fn materials(
+        &mut self,
+        list: &MaterialList,
+        warnings: &mut Vec<String>,
+    ) -> Vec<DrawMaterial> {
         let mut out = Vec::with_capacity(list.len());
         for i in 0..list.len() {
             let Some(m) = list.get(i) else { continue };
@@ -473,19 +497,17 @@ impl Scene {
         clump: &mut Clump,
         textures: &mut TextureSource,
         in_world: bool,
-        skinned: &[Option<(Vec<Vec3>, Vec<Vec3>)>],
+        skinned: &[Option<(&[Vec3], &[Vec3])>],
     ) {
         clump.sync_dirty();
         for i in (0..clump.atomics.len()).rev() {
             let what = format!("atomic {i}");
             let Some(g) = clump.atomic_geometry(i) else {
-                self.warnings.push(format!("{what}: no geometry; not drawn"));
+                self.warnings
+                    .push(format!("{what}: no geometry; not drawn"));
                 continue;
             };
-            let sk = skinned
-                .get(i)
-                .and_then(|s| s.as_ref())
-                .map(|(p, n)| (&p[..], &n[..]));
+            let sk = skinned.get(i).copied().flatten();
             let geometry = DrawGeometry::from_geometry(g, sk, &mut self.warnings, &what);
             let materials = textures.materials(&g.materials, &mut self.warnings);
             let atomic = &clump.atomics[i];
@@ -565,7 +587,10 @@ impl Scene {
         while let Some(n) = stack.pop() {
             match n {
                 Bsp::Leaf(i) => {
-                    if w.sectors.get(*i).is_some_and(|s| self.camera.box_visible(&s.bbox)) {
+                    if w.sectors
+                        .get(*i)
+                        .is_some_and(|s| self.camera.box_visible(&s.bbox))
+                    {
                         out.push(*i);
                     }
                 }
@@ -686,7 +711,11 @@ impl Scene {
         let c = match s {
             Source::Atomic(i) => self.atomics[i].world_bounding_sphere().center,
             Source::Sector(i) => {
-                let b = self.world.as_ref().map(|w| w.sectors[i].bbox).unwrap_or_default();
+                let b = self
+                    .world
+                    .as_ref()
+                    .map(|w| w.sectors[i].bbox)
+                    .unwrap_or_default();
                 (b.inf + b.sup) * 0.5
             }
         };

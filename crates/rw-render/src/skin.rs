@@ -71,10 +71,9 @@ impl AnimatedClump {
         let hf = self
             .hierarchy
             .ok_or_else(|| RenderError::Scene("the clump has no HAnim hierarchy".into()))?;
-        let mut play = hanim::with_frame_hierarchy(&mut self.clump.frames, hf, |h, _| {
-            HierarchyAnim::new(h)
-        })
-        .map_err(err)?;
+        let mut play =
+            hanim::with_frame_hierarchy(&mut self.clump.frames, hf, |h, _| HierarchyAnim::new(h))
+                .map_err(err)?;
         play.set_current_anim(anim).map_err(err)?;
         self.play = Some(play);
         Ok(())
@@ -128,14 +127,19 @@ impl AnimatedClump {
     }
 
     /// Adds the clump to a scene ([`Scene::add_clump_with`]) with the skinned vertices.
-    pub fn add_to_scene(&mut self, scene: &mut Scene, textures: &mut TextureSource, in_world: bool) {
-        let sk: Vec<Option<(Vec<glam::Vec3>, Vec<glam::Vec3>)>> = self
+    pub fn add_to_scene(
+        &mut self,
+        scene: &mut Scene,
+        textures: &mut TextureSource,
+        in_world: bool,
+    ) {
+        let sk: Vec<Option<(&[glam::Vec3], &[glam::Vec3])>> = self
             .skinned
             .iter()
             .map(|s| {
                 s.as_ref()
                     .filter(|v| !v.positions.is_empty())
-                    .map(|v| (v.positions.clone(), v.normals.clone()))
+                    .map(|v| (&v.positions[..], &v.normals[..]))
             })
             .collect();
         scene.add_clump_with(&mut self.clump, textures, in_world, &sk);

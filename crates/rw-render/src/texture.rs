@@ -69,8 +69,8 @@ pub fn downsample(src: &RgbaImage) -> RgbaImage {
             for y in y0..y1 {
                 for x in x0..x1 {
                     let i = ((y * src.width + x) * 4) as usize;
-                    for c in 0..4 {
-                        sum[c] += u32::from(src.pixels[i + c]);
+                    for (c, s) in sum.iter_mut().enumerate() {
+                        *s += u32::from(src.pixels[i + c]);
                     }
                     n += 1;
                 }

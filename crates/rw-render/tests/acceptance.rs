@@ -17,7 +17,9 @@ use rw_core::types::{BBox, Rgba, Sphere};
 use rw_render::light::SceneLight;
 use rw_render::material::DrawMaterial;
 use rw_render::scene::{Bsp, DrawGeometry, DrawSector, DrawWorld, Source};
-use rw_render::state::{blend, AlphaTest, FogType, LightingModel, OrderMode, WorldRenderOrder, ColourOrder};
+use rw_render::state::{
+    blend, AlphaTest, ColourOrder, FogType, LightingModel, OrderMode, WorldRenderOrder,
+};
 use rw_render::texture::{RenderTexture, SamplerKey};
 use rw_render::{prepare, CLEAR_IMAGE, CLEAR_Z};
 
@@ -54,7 +56,11 @@ fn t02_depth_value() {
     c.near = 1.0;
     c.far = 100.0;
     let d = |z: f32| c.device_point(Vec3::new(0.0, 0.0, z), 64, 64).unwrap().1;
-    assert!(close(d(10.0), 100.0 * 9.0 / (99.0 * 10.0), 1e-6), "{}", d(10.0));
+    assert!(
+        close(d(10.0), 100.0 * 9.0 / (99.0 * 10.0), 1e-6),
+        "{}",
+        d(10.0)
+    );
     assert!(close(d(1.0), 0.0, 1e-6));
     assert!(close(d(100.0), 1.0, 1e-6));
 }
@@ -63,7 +69,12 @@ fn t02_depth_value() {
 fn t03_view_offset() {
     let mut c = canonical_camera();
     c.view_offset = Vec2::new(0.5, 0.0);
-    let x = |z: f32| c.device_point(Vec3::new(0.0, 0.0, z), 100, 100).unwrap().0.x;
+    let x = |z: f32| {
+        c.device_point(Vec3::new(0.0, 0.0, z), 100, 100)
+            .unwrap()
+            .0
+            .x
+    };
     assert!(close(x(1.0), 50.0, 1e-4), "{}", x(1.0));
     assert!(close(x(2.0), 62.5, 1e-4), "{}", x(2.0));
     // Near corner 0 = P + c + n·(W0 − c), c = (−0.5, 0, 0), W0 = A + wR + hU.
@@ -92,7 +103,10 @@ fn t04_parallel_projection() {
     let width_at = |r: &mut rw_render::Renderer, z: f32| {
         let mut s = canonical_scene();
         s.camera = c;
-        s.atomics.push(atomic(quad(z, 1.0, flags::POSITIONS), material(Rgba::WHITE)));
+        s.atomics.push(atomic(
+            quad(z, 1.0, flags::POSITIONS),
+            material(Rgba::WHITE),
+        ));
         let img = render(r, &s);
         (0..64).filter(|&x| px(&img, x, 32)[0] == 255).count()
     };
@@ -173,17 +187,26 @@ fn t08_clear() {
     assert!(r.read_depth(&t).unwrap().iter().all(|&d| d == 1.0));
     // IMAGE only: depth keeps its previous value (a quad drew depth < 1 at the centre).
     let mut s = canonical_scene();
-    s.atomics.push(atomic(quad(5.0, 1.0, flags::POSITIONS), material(Rgba::WHITE)));
+    s.atomics.push(atomic(
+        quad(5.0, 1.0, flags::POSITIONS),
+        material(Rgba::WHITE),
+    ));
     r.draw(&s, &t).unwrap();
     let before = r.read_depth(&t).unwrap()[32 * 64 + 32];
     assert!(before < 1.0);
-    r.clear(&t, Rgba::new(1, 2, 3, 4), CLEAR_IMAGE, None).unwrap();
+    r.clear(&t, Rgba::new(1, 2, 3, 4), CLEAR_IMAGE, None)
+        .unwrap();
     assert_eq!(r.read_depth(&t).unwrap()[32 * 64 + 32], before);
     assert_eq!(px(&r.read_color(&t).unwrap(), 32, 32), [1, 2, 3, 4]);
     // A 32×32 sub-raster at (16, 16): only that rectangle changes.
     r.clear(&t, col, CLEAR_IMAGE | CLEAR_Z, None).unwrap();
-    r.clear(&t, Rgba::new(200, 0, 0, 255), CLEAR_IMAGE, Some((16, 16, 32, 32)))
-        .unwrap();
+    r.clear(
+        &t,
+        Rgba::new(200, 0, 0, 255),
+        CLEAR_IMAGE,
+        Some((16, 16, 32, 32)),
+    )
+    .unwrap();
     let img = r.read_color(&t).unwrap();
     for (x, y) in [(16, 16), (47, 47), (32, 32)] {
         assert_eq!(px(&img, x, y), [200, 0, 0, 255]);
@@ -215,7 +238,8 @@ fn t09_culling() {
     let drawn = |r: &mut rw_render::Renderer, reverse: bool, cull: CullMode| {
         let mut s = canonical_scene();
         s.state.cull = cull;
-        s.atomics.push(atomic(cull_triangle(reverse), material(Rgba::WHITE)));
+        s.atomics
+            .push(atomic(cull_triangle(reverse), material(Rgba::WHITE)));
         px(&render(r, &s), 36, 36)[0] == 255
     };
     assert!(drawn(&mut r, false, CullMode::Back));
@@ -265,22 +289,38 @@ fn t12_ambient() {
     let Some(mut r) = renderer() else { return };
     let mut m = material(Rgba::WHITE);
     m.surface.ambient = 0.5;
-    let s = lit_scene(quad(5.0, 1.0, LIT), m.clone(), vec![SceneLight::ambient(Vec3::splat(0.4))]);
+    let s = lit_scene(
+        quad(5.0, 1.0, LIT),
+        m.clone(),
+        vec![SceneLight::ambient(Vec3::splat(0.4))],
+    );
     assert_centre(&render(&mut r, &s), [51, 51, 51, 255], 1, "one ambient");
     let s = lit_scene(
         quad(5.0, 1.0, LIT),
         m,
-        vec![SceneLight::ambient(Vec3::splat(0.2)), SceneLight::ambient(Vec3::splat(0.3))],
+        vec![
+            SceneLight::ambient(Vec3::splat(0.2)),
+            SceneLight::ambient(Vec3::splat(0.3)),
+        ],
     );
     // (0.2 + 0.3) · 0.5 = 0.25 → 63.75.
-    assert_centre(&render(&mut r, &s), [64, 64, 64, 255], 1, "two ambients sum");
+    assert_centre(
+        &render(&mut r, &s),
+        [64, 64, 64, 255],
+        1,
+        "two ambients sum",
+    );
 }
 
 fn point_scene(radius: f32, model: LightingModel) -> rw_render::Scene {
     let mut s = lit_scene(
         tri_circle(1.5, 5.0, LIT),
         material(Rgba::WHITE),
-        vec![SceneLight::point(Vec3::new(0.0, 0.0, 3.0), radius, Vec3::ONE)],
+        vec![SceneLight::point(
+            Vec3::new(0.0, 0.0, 3.0),
+            radius,
+            Vec3::ONE,
+        )],
     );
     s.lighting = model;
     s
@@ -300,7 +340,10 @@ fn t13_point_light_at_half_radius() {
 #[test]
 fn t14_point_light_at_and_beyond_radius() {
     let Some(mut r) = renderer() else { return };
-    assert_eq!(centre(&mut r, &point_scene(2.5, LightingModel::Reference))[0], 0);
+    assert_eq!(
+        centre(&mut r, &point_scene(2.5, LightingModel::Reference))[0],
+        0
+    );
     // 0.8 / (1 + 5·(2.5/2.6)²) = 0.1421 → 36; Reference 0.8·(1 − 2.5/2.6) = 0.0308 → 8.
     let c = centre(&mut r, &point_scene(2.6, LightingModel::D3dFixedFunction));
     assert!(c[0].abs_diff(36) <= 1, "{c:?}");
@@ -349,7 +392,12 @@ fn prelit(mut g: DrawGeometry, c: Rgba) -> DrawGeometry {
 fn t16_clamp_and_order() {
     let Some(mut r) = renderer() else { return };
     let g = |modulate: bool| {
-        let f = LIT | if modulate { flags::MODULATE_MATERIAL_COLOR } else { 0 };
+        let f = LIT
+            | if modulate {
+                flags::MODULATE_MATERIAL_COLOR
+            } else {
+                0
+            };
         prelit(quad(5.0, 1.0, f), Rgba::new(153, 153, 153, 255))
     };
     let light = vec![SceneLight::directional(Vec3::Z, Vec3::splat(0.6))];
@@ -361,7 +409,12 @@ fn t16_clamp_and_order() {
     s2.colour_order = ColourOrder::Ps2;
     assert_centre(&render(&mut r, &s2), [128, 128, 128, 255], 1, "PS2 order");
     let s3 = lit_scene(g(false), m, light);
-    assert_centre(&render(&mut r, &s3), [255, 255, 255, 255], 1, "without MODULATE");
+    assert_centre(
+        &render(&mut r, &s3),
+        [255, 255, 255, 255],
+        1,
+        "without MODULATE",
+    );
 }
 
 #[test]
@@ -379,16 +432,31 @@ fn t17_modulate_off() {
 fn t18_lighting_disabled() {
     let Some(mut r) = renderer() else { return };
     let s = lit_scene(quad(5.0, 1.0, LIT), material(Rgba::WHITE), vec![]);
-    assert_eq!(centre(&mut r, &s), [255, 255, 255, 255], "no lights: full-bright");
+    assert_eq!(
+        centre(&mut r, &s),
+        [255, 255, 255, 255],
+        "no lights: full-bright"
+    );
     let s = lit_scene(
         quad(5.0, 1.0, LIT),
         material(Rgba::WHITE),
         vec![SceneLight::ambient(Vec3::ZERO)],
     );
     assert_eq!(centre(&mut r, &s), [0, 0, 0, 255], "black ambient");
-    let g = prelit(quad(5.0, 1.0, flags::POSITIONS | flags::NORMALS), Rgba::new(64, 128, 192, 255));
-    let s = lit_scene(g, material(Rgba::WHITE), vec![SceneLight::directional(Vec3::Z, Vec3::ONE)]);
-    assert_eq!(centre(&mut r, &s), [64, 128, 192, 255], "LIGHT clear: the prelight");
+    let g = prelit(
+        quad(5.0, 1.0, flags::POSITIONS | flags::NORMALS),
+        Rgba::new(64, 128, 192, 255),
+    );
+    let s = lit_scene(
+        g,
+        material(Rgba::WHITE),
+        vec![SceneLight::directional(Vec3::Z, Vec3::ONE)],
+    );
+    assert_eq!(
+        centre(&mut r, &s),
+        [64, 128, 192, 255],
+        "LIGHT clear: the prelight"
+    );
 }
 
 /// A world of one sector holding `g` (world flags = `g.flags`).
@@ -415,12 +483,18 @@ fn t19_light_flags() {
         l.flags = flag;
         // The atomic.
         let s = lit_scene(quad(5.0, 1.0, LIT), material(Rgba::WHITE), vec![l]);
-        assert!(centre(&mut r, &s)[0].abs_diff(atomic_px) <= 1, "atomic, flags {flag}");
+        assert!(
+            centre(&mut r, &s)[0].abs_diff(atomic_px) <= 1,
+            "atomic, flags {flag}"
+        );
         // A world sector with the same quad.
         let mut s = canonical_scene();
         s.world = Some(one_sector_world(quad(5.0, 1.0, LIT)));
         s.lights = vec![l];
-        assert!(centre(&mut r, &s)[0].abs_diff(sector_px) <= 1, "sector, flags {flag}");
+        assert!(
+            centre(&mut r, &s)[0].abs_diff(sector_px) <= 1,
+            "sector, flags {flag}"
+        );
     }
 }
 
@@ -486,7 +560,10 @@ fn t23_vertex_alpha_and_alpha_test() {
     let scene = |test: AlphaTest| {
         let mut s = canonical_scene();
         s.state.alpha_test = test;
-        let front = prelit(quad(5.0, 1.0, flags::POSITIONS), Rgba::new(255, 255, 255, 0));
+        let front = prelit(
+            quad(5.0, 1.0, flags::POSITIONS),
+            Rgba::new(255, 255, 255, 0),
+        );
         s.atomics.push(atomic(front, material(Rgba::WHITE)));
         s.atomics.push(atomic(
             quad(10.0, 2.0, flags::POSITIONS | flags::MODULATE_MATERIAL_COLOR),
@@ -534,7 +611,10 @@ fn t24_texture_alpha_flag() {
     for (flagged, want) in [(true, [0, 0, 0, 255]), (false, [255, 255, 255, 0])] {
         let t = solid_texture(1, 1, &[[255, 255, 255, 0]], flagged);
         let mut s = canonical_scene();
-        s.atomics.push(atomic(quad(5.0, 1.0, TEX), textured(t, filter::NEAREST, 1, 1)));
+        s.atomics.push(atomic(
+            quad(5.0, 1.0, TEX),
+            textured(t, filter::NEAREST, 1, 1),
+        ));
         let c = centre(&mut r, &s);
         if flagged {
             assert_eq!(c, want, "flagged: discarded");
@@ -550,9 +630,13 @@ fn t25_texture_modulation() {
     let t = solid_texture(1, 1, &[[255, 128, 0, 255]], false);
     let mut s = canonical_scene();
     let g = prelit(quad(5.0, 1.0, TEX), Rgba::new(128, 128, 128, 255));
-    s.atomics.push(atomic(g, textured(t, filter::NEAREST, 1, 1)));
+    s.atomics
+        .push(atomic(g, textured(t, filter::NEAREST, 1, 1)));
     let c = centre(&mut r, &s);
-    assert!(c[0].abs_diff(128) <= 1 && c[1].abs_diff(64) <= 1 && c[2] == 0, "{c:?}");
+    assert!(
+        c[0].abs_diff(128) <= 1 && c[1].abs_diff(64) <= 1 && c[2] == 0,
+        "{c:?}"
+    );
 }
 
 #[test]
@@ -563,15 +647,26 @@ fn t26_fog() {
     s.camera.far = 110.0;
     s.state.fog = true;
     s.state.fog_color = Rgba::new(0, 0, 0, 255);
-    s.atomics.push(atomic(quad(60.0, 20.0, flags::POSITIONS), material(Rgba::WHITE)));
-    assert_centre(&render(&mut r, &s), [128, 128, 128, 255], 1, "linear f = 0.5");
+    s.atomics.push(atomic(
+        quad(60.0, 20.0, flags::POSITIONS),
+        material(Rgba::WHITE),
+    ));
+    assert_centre(
+        &render(&mut r, &s),
+        [128, 128, 128, 255],
+        1,
+        "linear f = 0.5",
+    );
     let mut e = canonical_scene();
     e.camera.far = 200.0;
     e.state.fog = true;
     e.state.fog_type = FogType::Exponential;
     e.state.fog_density = 0.01;
     e.state.fog_color = Rgba::new(0, 0, 0, 255);
-    e.atomics.push(atomic(quad(100.0, 30.0, flags::POSITIONS), material(Rgba::WHITE)));
+    e.atomics.push(atomic(
+        quad(100.0, 30.0, flags::POSITIONS),
+        material(Rgba::WHITE),
+    ));
     assert_centre(&render(&mut r, &e), [94, 94, 94, 255], 1, "exp f = 1/e");
     e.state.fog = false;
     assert_centre(&render(&mut r, &e), [255, 255, 255, 255], 0, "fog off");
@@ -596,7 +691,12 @@ fn t27_addressing() {
     let tex = solid_texture(
         4,
         1,
-        &[[255, 0, 0, 255], [0, 255, 0, 255], [0, 0, 255, 255], [255, 255, 255, 255]],
+        &[
+            [255, 0, 0, 255],
+            [0, 255, 0, 255],
+            [0, 0, 255, 255],
+            [255, 255, 255, 255],
+        ],
         false,
     );
     let mut sample = |u: u8, v: u8, uv: Vec2, border: Option<Rgba>| {
@@ -611,13 +711,33 @@ fn t27_addressing() {
         centre(&mut r, &s)
     };
     use address::*;
-    assert_eq!(sample(CLAMP, CLAMP, Vec2::new(1.5, 0.5), None), [255, 255, 255, 255]);
-    assert_eq!(sample(WRAP, WRAP, Vec2::new(1.125, 0.5), None), [255, 0, 0, 255]);
-    assert_eq!(sample(MIRROR, MIRROR, Vec2::new(1.125, 0.5), None), [255, 255, 255, 255]);
-    assert_eq!(sample(BORDER, BORDER, Vec2::new(1.5, 0.5), None), [0, 0, 0, 255]);
-    assert_eq!(sample(CLAMP, WRAP, Vec2::new(1.5, 1.25), None), [255, 255, 255, 255]);
     assert_eq!(
-        sample(BORDER, BORDER, Vec2::new(1.5, 0.5), Some(Rgba::new(0, 255, 0, 255))),
+        sample(CLAMP, CLAMP, Vec2::new(1.5, 0.5), None),
+        [255, 255, 255, 255]
+    );
+    assert_eq!(
+        sample(WRAP, WRAP, Vec2::new(1.125, 0.5), None),
+        [255, 0, 0, 255]
+    );
+    assert_eq!(
+        sample(MIRROR, MIRROR, Vec2::new(1.125, 0.5), None),
+        [255, 255, 255, 255]
+    );
+    assert_eq!(
+        sample(BORDER, BORDER, Vec2::new(1.5, 0.5), None),
+        [0, 0, 0, 255]
+    );
+    assert_eq!(
+        sample(CLAMP, WRAP, Vec2::new(1.5, 1.25), None),
+        [255, 255, 255, 255]
+    );
+    assert_eq!(
+        sample(
+            BORDER,
+            BORDER,
+            Vec2::new(1.5, 0.5),
+            Some(Rgba::new(0, 255, 0, 255))
+        ),
         [0, 255, 0, 255]
     );
 }
@@ -635,7 +755,10 @@ fn t28_filter() {
         centre(&mut r, &s)
     };
     let c = sample(filter::LINEAR, 0.5);
-    assert!(c[0].abs_diff(128) <= 1 && c[1] == 0 && c[2].abs_diff(128) <= 1, "{c:?}");
+    assert!(
+        c[0].abs_diff(128) <= 1 && c[1] == 0 && c[2].abs_diff(128) <= 1,
+        "{c:?}"
+    );
     assert_eq!(sample(filter::NEAREST, 0.49), [255, 0, 0, 255]);
     assert_eq!(sample(filter::NEAREST, 0.51), [0, 0, 255, 255]);
 }
@@ -670,7 +793,10 @@ fn t29_mip_selection() {
         for uv in g.uvs.as_mut().unwrap() {
             *uv *= uv_max;
         }
-        s.atomics.push(atomic(g, textured(Arc::clone(&tex), f, address::WRAP, address::WRAP)));
+        s.atomics.push(atomic(
+            g,
+            textured(Arc::clone(&tex), f, address::WRAP, address::WRAP),
+        ));
         // Sample inside the quad, off the exact centre to avoid a texel seam.
         px(&render(&mut r, &s), 30, 30)
     };
@@ -695,10 +821,13 @@ fn t30_auto_mipmaps() {
     let t = RenderTexture::from_raster("auto", &r).unwrap();
     assert_eq!(t.levels.len(), 3);
     // Level-1 texel (0, 0) = rounded mean of level-0 texels 0, 1, 4, 5.
-    let want_r = ((0 + 16 + 64 + 80) as f32 / 4.0).round() as u8; // 40
-    let want_g = ((0 + 7 + 28 + 35) as f32 / 4.0).round() as u8; // 17.5 → 18
-    let want_b = ((255 + 254 + 251 + 250) as f32 / 4.0).round() as u8; // 252.5 → 253
-    assert_eq!(t.levels[1].pixel(0, 0).unwrap(), [want_r, want_g, want_b, 200]);
+    // r: texels 0, 16, 64, 80 → 40; g: 0, 7, 28, 35 → 17.5 → 18; b: 255, 254, 251, 250
+    // → 252.5 → 253 (round half up).
+    let (want_r, want_g, want_b) = (40, 18, 253);
+    assert_eq!(
+        t.levels[1].pixel(0, 0).unwrap(),
+        [want_r, want_g, want_b, 200]
+    );
     // Stored levels are uploaded as they are.
     let flags = u32::from(TYPE_TEXTURE) | FORMAT_8888 | FORMAT_MIPMAP;
     let mut r = Raster::create(4, 4, 32, flags).unwrap();
@@ -720,7 +849,8 @@ fn t31_has_alpha_decision() {
     for p in img.pixels.chunks_exact_mut(4) {
         p.copy_from_slice(&[10, 20, 30, 100]);
     }
-    let mut n = NativeTexture::from_rgba(PLATFORM_D3D8, "p8", PixelFormat::Pal8, &[img.clone()]).unwrap();
+    let mut n =
+        NativeTexture::from_rgba(PLATFORM_D3D8, "p8", PixelFormat::Pal8, &[img.clone()]).unwrap();
     if let Some(d) = n.d3d_mut() {
         if let D3dVariant::D3d8 { has_alpha, .. } = &mut d.variant {
             *has_alpha = 0;
@@ -750,7 +880,10 @@ fn t31_has_alpha_decision() {
 // Order
 
 fn translucent(z: f32, half: f32, c: Rgba) -> rw_render::scene::DrawAtomic {
-    atomic(quad(z, half, flags::POSITIONS | flags::MODULATE_MATERIAL_COLOR), material(c))
+    atomic(
+        quad(z, half, flags::POSITIONS | flags::MODULATE_MATERIAL_COLOR),
+        material(c),
+    )
 }
 
 #[test]
@@ -759,12 +892,17 @@ fn t33_opaque_before_blended() {
     let scene = |order: OrderMode| {
         let mut s = canonical_scene();
         s.order = order;
-        s.atomics.push(translucent(5.0, 1.0, Rgba::new(255, 255, 255, 128)));
-        s.atomics.push(translucent(10.0, 3.0, Rgba::new(255, 0, 0, 255)));
+        s.atomics
+            .push(translucent(5.0, 1.0, Rgba::new(255, 255, 255, 128)));
+        s.atomics
+            .push(translucent(10.0, 3.0, Rgba::new(255, 0, 0, 255)));
         s
     };
     let c = centre(&mut r, &scene(OrderMode::Sorted));
-    assert!(c[0] == 255 && c[1].abs_diff(128) <= 1 && c[2].abs_diff(128) <= 1, "Sorted {c:?}");
+    assert!(
+        c[0] == 255 && c[1].abs_diff(128) <= 1 && c[2].abs_diff(128) <= 1,
+        "Sorted {c:?}"
+    );
     let c = centre(&mut r, &scene(OrderMode::Exact));
     assert!(c[..3].iter().all(|v| v.abs_diff(128) <= 1), "Exact {c:?}");
 }
@@ -774,11 +912,17 @@ fn t34_back_to_front_among_blended() {
     let Some(mut r) = renderer() else { return };
     let mut s = canonical_scene();
     s.order = OrderMode::Sorted;
-    s.atomics.push(translucent(5.0, 1.0, Rgba::new(255, 0, 0, 128)));
-    s.atomics.push(translucent(7.0, 1.4, Rgba::new(0, 255, 0, 128)));
-    s.atomics.push(translucent(9.0, 1.8, Rgba::new(0, 0, 255, 128)));
+    s.atomics
+        .push(translucent(5.0, 1.0, Rgba::new(255, 0, 0, 128)));
+    s.atomics
+        .push(translucent(7.0, 1.4, Rgba::new(0, 255, 0, 128)));
+    s.atomics
+        .push(translucent(9.0, 1.8, Rgba::new(0, 0, 255, 128)));
     let order: Vec<Source> = s.draw_list().iter().map(|u| u.source).collect();
-    assert_eq!(order, [Source::Atomic(2), Source::Atomic(1), Source::Atomic(0)]);
+    assert_eq!(
+        order,
+        [Source::Atomic(2), Source::Atomic(1), Source::Atomic(0)]
+    );
     let c = centre(&mut r, &s);
     // 0.502·R + 0.25·G + 0.125·B over black, each step rounded to 8 bits: ±2.
     assert!(
@@ -816,7 +960,8 @@ fn two_sector_world() -> DrawWorld {
 #[test]
 fn t35_bsp_order() {
     let mut cam = canonical_camera();
-    cam.look_at(Vec3::new(-10.0, 0.0, 0.0), Vec3::ZERO, Vec3::Y).unwrap();
+    cam.look_at(Vec3::new(-10.0, 0.0, 0.0), Vec3::ZERO, Vec3::Y)
+        .unwrap();
     cam.view_window = Vec2::new(2.0, 2.0);
     let mut s = rw_render::Scene::new(cam);
     s.world = Some(two_sector_world());
@@ -833,7 +978,11 @@ fn t35_bsp_order() {
     // An atomic spanning both sectors renders once per frame.
     let a = atomic(quad(0.0, 1.0, flags::POSITIONS), material(Rgba::WHITE));
     s.atomics.push(a);
-    let n = s.object_order().iter().filter(|x| **x == Source::Atomic(0)).count();
+    let n = s
+        .object_order()
+        .iter()
+        .filter(|x| **x == Source::Atomic(0))
+        .count();
     assert_eq!(n, 1);
     // A sector whose render callback returns NULL renders none of its atomics.
     let mut s2 = s.clone();
@@ -853,9 +1002,13 @@ fn t36_clump_order_exact() {
     c.atomics.push(Atomic::new(0, 0, LibraryId::DEFAULT));
     let mut s = canonical_scene();
     s.add_clump(&mut c, &mut rw_render::TextureSource::default(), false);
-    let names: Vec<&str> = s.object_order().iter().map(|x| match x {
-        Source::Atomic(i) => s.atomics[*i].name.as_str(),
-        Source::Sector(_) => "sector",
-    }).collect();
+    let names: Vec<&str> = s
+        .object_order()
+        .iter()
+        .map(|x| match x {
+            Source::Atomic(i) => s.atomics[*i].name.as_str(),
+            Source::Sector(_) => "sector",
+        })
+        .collect();
     assert_eq!(names, ["atomic 2", "atomic 1", "atomic 0"]);
 }

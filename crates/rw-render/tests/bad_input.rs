@@ -30,7 +30,9 @@ fn missing_texture_warns_and_draws_untextured() {
     );
     assert!(s.atomics[0].materials[0].texture.is_none());
     let Some(mut r) = renderer() else { return };
-    s.camera.look_at(Vec3::new(0.0, 0.0, -3.0), Vec3::ZERO, Vec3::Y).unwrap();
+    s.camera
+        .look_at(Vec3::new(0.0, 0.0, -3.0), Vec3::ZERO, Vec3::Y)
+        .unwrap();
     let img = render(&mut r, &s);
     // A frame is drawn: lit geometry in a world without lights is unlit (§2.6), so the
     // untextured cube shows its black prelight (M'·P), opaque over the clear.
@@ -44,7 +46,8 @@ fn unsupported_raster_is_skipped_with_a_warning() {
     payload.extend_from_slice(&[0u8; 64]);
     let (native, _) = NativeTexture::parse(&payload, 0).unwrap();
     let mut d = TexDictionary::new(0, LibraryId::DEFAULT);
-    d.textures.push(NativeTextureChunk::new(native, LibraryId::DEFAULT));
+    d.textures
+        .push(NativeTextureChunk::new(native, LibraryId::DEFAULT));
     let (dict, skipped) = TextureDictionary::from_stream(&d);
     assert_eq!(skipped.len(), 1);
     assert!(dict.textures().is_empty());
@@ -62,7 +65,11 @@ fn unsupported_raster_is_skipped_with_a_warning() {
         },
     )
     .unwrap();
-    assert!(s.warnings.iter().any(|w| w.contains("cannot be decoded")), "{:?}", s.warnings);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("cannot be decoded")),
+        "{:?}",
+        s.warnings
+    );
 }
 
 #[test]
@@ -82,10 +89,20 @@ fn inconsistent_texture_levels_are_an_error() {
 #[test]
 fn zero_area_camera_is_an_error() {
     let mut s = canonical_scene();
-    s.atomics.push(atomic(quad(5.0, 1.0, flags::POSITIONS), material(Rgba::WHITE)));
-    for vw in [Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0), Vec2::new(f32::NAN, 1.0)] {
+    s.atomics.push(atomic(
+        quad(5.0, 1.0, flags::POSITIONS),
+        material(Rgba::WHITE),
+    ));
+    for vw in [
+        Vec2::new(0.0, 1.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(f32::NAN, 1.0),
+    ] {
         s.camera.view_window = vw;
-        assert!(matches!(rw_render::prepare(&s), Err(RenderError::Camera(_))), "{vw}");
+        assert!(
+            matches!(rw_render::prepare(&s), Err(RenderError::Camera(_))),
+            "{vw}"
+        );
         if let Some(mut r) = renderer() {
             assert!(matches!(
                 r.render(&s, 64, 64, Rgba::WHITE),
@@ -96,11 +113,17 @@ fn zero_area_camera_is_an_error() {
     s.camera = canonical_camera();
     s.camera.near = 10.0;
     s.camera.far = 1.0;
-    assert!(matches!(rw_render::prepare(&s), Err(RenderError::Camera(_))));
+    assert!(matches!(
+        rw_render::prepare(&s),
+        Err(RenderError::Camera(_))
+    ));
     s.camera = canonical_camera();
     s.camera.ltm.up = Vec3::ZERO;
     s.camera.ltm.right = Vec3::ZERO;
-    assert!(matches!(rw_render::prepare(&s), Err(RenderError::Camera(_))));
+    assert!(matches!(
+        rw_render::prepare(&s),
+        Err(RenderError::Camera(_))
+    ));
 }
 
 #[test]
@@ -137,9 +160,18 @@ fn out_of_range_indices_are_dropped_with_a_warning() {
 #[test]
 fn bad_target_sizes_are_errors() {
     let Some(r) = renderer() else { return };
-    assert!(matches!(r.create_target(0, 64), Err(RenderError::TargetSize(..))));
-    assert!(matches!(r.create_target(64, 0), Err(RenderError::TargetSize(..))));
-    assert!(matches!(r.create_target(1 << 20, 4), Err(RenderError::TargetSize(..))));
+    assert!(matches!(
+        r.create_target(0, 64),
+        Err(RenderError::TargetSize(..))
+    ));
+    assert!(matches!(
+        r.create_target(64, 0),
+        Err(RenderError::TargetSize(..))
+    ));
+    assert!(matches!(
+        r.create_target(1 << 20, 4),
+        Err(RenderError::TargetSize(..))
+    ));
 }
 
 #[test]
@@ -147,7 +179,10 @@ fn corrupt_files_are_errors_not_panics() {
     let e = rw_render::load::engine().unwrap();
     let good = rw_core::sample::cube_clump_bytes(&e).unwrap();
     for cut in [0, 4, 12, 40, good.len() / 2, good.len() - 1] {
-        assert!(load_scene(&good[..cut], &LoadOptions::default()).is_err(), "cut {cut}");
+        assert!(
+            load_scene(&good[..cut], &LoadOptions::default()).is_err(),
+            "cut {cut}"
+        );
     }
     let opts = LoadOptions {
         txd: Some(vec![0x16, 0, 0, 0, 0xFF, 0xFF, 0xFF, 0x7F]),

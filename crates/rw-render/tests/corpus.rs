@@ -27,10 +27,11 @@ fn corpus_scene(rel: &str, txd: Option<&str>, anim: Option<(&str, f32)>) -> Opti
         image_path: format!("{};{}", dir.display(), dir.join("textures").display()),
         anim: anim.map(|(a, t)| (rw_corpus::read(&root, a), t)),
     };
-    let mut s = load_scene(&rw_corpus::read(&root, rel), &opts)
-        .unwrap_or_else(|e| panic!("{rel}: {e}"));
+    let mut s =
+        load_scene(&rw_corpus::read(&root, rel), &opts).unwrap_or_else(|e| panic!("{rel}: {e}"));
     let sphere = s.bounding_sphere();
-    s.camera = RenderCamera::framing(&sphere, Vec3::new(0.5, 0.4, 1.0), Vec3::Y, SIZE, SIZE).unwrap();
+    s.camera =
+        RenderCamera::framing(&sphere, Vec3::new(0.5, 0.4, 1.0), Vec3::Y, SIZE, SIZE).unwrap();
     s.lights = viewer_lights(&s.camera);
     Some(s)
 }
@@ -89,12 +90,25 @@ fn corpus_uvanim_tunnel_static() {
         return;
     };
     // Look down the tunnel from inside: along the longest axis of its box.
-    let pts: Vec<Vec3> = s.atomics.iter().flat_map(|a| {
-        a.geometry.positions.iter().map(move |&p| a.ltm.transform_point(p))
-    }).collect();
+    let pts: Vec<Vec3> = s
+        .atomics
+        .iter()
+        .flat_map(|a| {
+            a.geometry
+                .positions
+                .iter()
+                .map(move |&p| a.ltm.transform_point(p))
+        })
+        .collect();
     let b = rw_core::types::BBox::calculate(&pts).unwrap();
     let ext = b.sup - b.inf;
-    let axis = if ext.x >= ext.y && ext.x >= ext.z { Vec3::X } else if ext.y >= ext.z { Vec3::Y } else { Vec3::Z };
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        Vec3::X
+    } else if ext.y >= ext.z {
+        Vec3::Y
+    } else {
+        Vec3::Z
+    };
     let c = (b.inf + b.sup) * 0.5;
     let half = ext.dot(axis) * 0.5;
     let up = if axis == Vec3::Y { Vec3::Z } else { Vec3::Y };
@@ -109,8 +123,11 @@ fn corpus_uvanim_tunnel_static() {
 }
 
 fn matfx1(name: &str) {
-    let Some(s) = corpus_scene(&format!("rwsdk37/examples/matfx1/models/{name}.dff"), None, None)
-    else {
+    let Some(s) = corpus_scene(
+        &format!("rwsdk37/examples/matfx1/models/{name}.dff"),
+        None,
+        None,
+    ) else {
         return;
     };
     check(&format!("matfx1_{name}"), &s);

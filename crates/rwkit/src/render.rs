@@ -99,7 +99,11 @@ pub fn parse_light(s: &str) -> Result<SceneLight, String> {
             }
             Ok(SceneLight::directional(d, vec3(c, what)?))
         }
-        ["point", p, r, c] => Ok(SceneLight::point(vec3(p, what)?, number(r, what)?, vec3(c, what)?)),
+        ["point", p, r, c] => Ok(SceneLight::point(
+            vec3(p, what)?,
+            number(r, what)?,
+            vec3(c, what)?,
+        )),
         [kind @ ("spot" | "softspot"), p, d, r, a, c] => Ok(SceneLight::spot(
             vec3(p, what)?,
             vec3(d, what)?,
@@ -136,9 +140,15 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     if !a.time.is_finite() {
         return Err(format!("--time {}: not a finite number", a.time));
     }
-    let lights: Vec<SceneLight> = a.light.iter().map(|l| parse_light(l)).collect::<Result<_, _>>()?;
+    let lights: Vec<SceneLight> = a
+        .light
+        .iter()
+        .map(|l| parse_light(l))
+        .collect::<Result<_, _>>()?;
     let mut scene = match (&a.file, a.sample) {
-        (_, true) => rw_render::sample::sample_scene(a.time, size.0, size.1).map_err(|e| e.to_string())?,
+        (_, true) => {
+            rw_render::sample::sample_scene(a.time, size.0, size.1).map_err(|e| e.to_string())?
+        }
         (Some(f), false) => file_scene(a, f)?,
         (None, false) => return Err("give a FILE or --sample".into()),
     };
@@ -151,15 +161,17 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
         let sphere = scene.bounding_sphere();
         let mut cam = RenderCamera::default();
         cam.set_horizontal_fov(60.0, size.0, size.1);
-        cam.look_at(eye, target, Vec3::Y).map_err(|e| e.to_string())?;
+        cam.look_at(eye, target, Vec3::Y)
+            .map_err(|e| e.to_string())?;
         let d = (sphere.center - eye).length();
         cam.far = (d + sphere.radius * 2.0).max(1.0);
         cam.near = (cam.far * 0.0005).max((d - sphere.radius * 2.0).max(cam.far * 0.0005));
         scene.camera = cam;
     } else if !a.sample {
         let sphere = scene.bounding_sphere();
-        scene.camera = RenderCamera::framing(&sphere, Vec3::new(0.5, 0.4, 1.0), Vec3::Y, size.0, size.1)
-            .map_err(|e| e.to_string())?;
+        scene.camera =
+            RenderCamera::framing(&sphere, Vec3::new(0.5, 0.4, 1.0), Vec3::Y, size.0, size.1)
+                .map_err(|e| e.to_string())?;
     }
     if !lights.is_empty() {
         scene.lights = lights;
@@ -177,7 +189,12 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     {
         use image::ImageEncoder;
         image::codecs::png::PngEncoder::new(&mut png)
-            .write_image(&img.pixels, img.width, img.height, image::ExtendedColorType::Rgba8)
+            .write_image(
+                &img.pixels,
+                img.width,
+                img.height,
+                image::ExtendedColorType::Rgba8,
+            )
             .map_err(|e| format!("encoding PNG: {e}"))?;
     }
     rw_core::file::write_file_atomically(&a.output, &png)

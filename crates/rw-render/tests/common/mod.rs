@@ -147,7 +147,10 @@ pub fn assert_centre(img: &RgbaImage, rgba: [u8; 4], tol: u8, what: &str) {
 pub fn assert_px(img: &RgbaImage, x: u32, y: u32, rgba: [u8; 4], tol: u8, what: &str) {
     let p = px(img, x, y);
     let ok = p.iter().zip(rgba).all(|(a, b)| a.abs_diff(b) <= tol);
-    assert!(ok, "{what}: pixel ({x}, {y}) is {p:?}, expected {rgba:?} ±{tol}");
+    assert!(
+        ok,
+        "{what}: pixel ({x}, {y}) is {p:?}, expected {rgba:?} ±{tol}"
+    );
 }
 
 /// The reference-image folder.

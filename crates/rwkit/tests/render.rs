@@ -1,0 +1,162 @@
+//! `rwkit render`: PNGs of the built-in sample and corpus files, and clear errors for bad
+//! arguments. Rendering needs a GPU adapter: without one (and without `RWKIT_REQUIRE_GPU`)
+//! the drawing tests print a loud notice and skip.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn rwkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rwkit"))
+        .args(args)
+        .output()
+        .expect("run rwkit")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rwkit-render-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Whether a failed render failed only for want of an adapter (then the test skips).
+fn no_gpu(o: &Output) -> bool {
+    if !o.status.success() && stderr(o).contains("no GPU adapter") {
+        assert!(
+            std::env::var_os("RWKIT_REQUIRE_GPU").is_none(),
+            "RWKIT_REQUIRE_GPU is set but: {}",
+            stderr(o)
+        );
+        eprintln!("\n*** SKIPPED: no GPU adapter for rwkit render ***\n");
+        return true;
+    }
+    false
+}
+
+fn png_size(p: &PathBuf) -> (u32, u32) {
+    let img = image::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    (img.width(), img.height())
+}
+
+#[test]
+fn render_sample_writes_a_png() {
+    let out = tmp("sample.png");
+    let o = rwkit(&[
+        "render",
+        "--sample",
+        "--size",
+        "96x64",
+        "--time",
+        "0.5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    if no_gpu(&o) {
+        return;
+    }
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&out), (96, 64));
+    let img = image::open(&out).unwrap().to_rgba8();
+    // The cube covers the centre: not the clear colour (48, 48, 56).
+    assert_ne!(img.get_pixel(48, 32).0, [48, 48, 56, 255]);
+    assert_eq!(img.get_pixel(0, 0).0, [48, 48, 56, 255]);
+}
+
+#[test]
+fn render_corpus_dice_with_txd_and_lights() {
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
+    let m = root.join("rwsdk37/viewers/clmpview/models");
+    let out = tmp("dice.png");
+    let o = rwkit(&[
+        "render",
+        m.join("dice.dff").to_str().unwrap(),
+        "--txd",
+        m.join("dice_d3d9.txd").to_str().unwrap(),
+        "--light",
+        "ambient:1,1,1",
+        "--size",
+        "64x64",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    if no_gpu(&o) {
+        return;
+    }
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&out), (64, 64));
+}
+
+#[test]
+fn render_hanim1_posed() {
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
+    let m = root.join("rwsdk37/examples/hanim1/models");
+    let out = tmp("hanim1.png");
+    let o = rwkit(&[
+        "render",
+        m.join("clump.dff").to_str().unwrap(),
+        "--anim",
+        m.join("anim0.anm").to_str().unwrap(),
+        "--time",
+        "1.25",
+        "--camera",
+        "0,0,300:0,0,0",
+        "--size",
+        "64x64",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    if no_gpu(&o) {
+        return;
+    }
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&out), (64, 64));
+}
+
+#[test]
+fn render_bad_arguments_fail_with_one_line() {
+    let out = tmp("bad.png");
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["render", "--sample", "--size", "0x5", "-o", o],
+            "--size",
+        ),
+        (
+            vec!["render", "--sample", "--size", "big", "-o", o],
+            "--size",
+        ),
+        (
+            vec!["render", "--sample", "--light", "laser:1,2,3", "-o", o],
+            "--light",
+        ),
+        (
+            vec![
+                "render",
+                "--sample",
+                "--light",
+                "directional:0,0,0:1,1,1",
+                "-o",
+                o,
+            ],
+            "zero",
+        ),
+        (
+            vec!["render", "--sample", "--camera", "1,2:3", "-o", o],
+            "--camera",
+        ),
+        (vec!["render", "/nonexistent.dff", "-o", o], "nonexistent"),
+    ] {
+        let r = rwkit(&args);
+        assert!(!r.status.success(), "{args:?} succeeded");
+        let e = stderr(&r);
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    assert!(!out.exists(), "no output written on error");
+}
