@@ -77,7 +77,18 @@ fn main() {
         .iter()
         .map(|a| a.geometry.positions.len())
         .sum();
-    let frame_cpu = |ac: &mut AnimatedClump, textures: &mut TextureSource| {
+    // The first full build (meshes, materials, textures) is kept; each frame refreshes the
+    // skinned vertices and LTMs and prepares the draw data.
+    let mut scene = Scene::new(camera);
+    scene.lights = lights.clone();
+    ac.add_to_scene(&mut scene, &mut textures, true);
+    let frame_cpu = |ac: &mut AnimatedClump, scene: &mut Scene| {
+        ac.add_time(1.0 / 60.0).unwrap();
+        ac.update().unwrap();
+        ac.refresh_scene(scene, 0).unwrap();
+        black_box(prepare(scene).unwrap());
+    };
+    let rebuild_cpu = |ac: &mut AnimatedClump, textures: &mut TextureSource| {
         ac.add_time(1.0 / 60.0).unwrap();
         ac.update().unwrap();
         let mut s = Scene::new(camera);
@@ -105,15 +116,23 @@ fn main() {
     };
     {
         let mut g = c.benchmark_group("hanim1 CPU frame preparation");
-        g.bench_function("advance + pose + skin + prepare", |b| {
-            b.iter(|| frame_cpu(&mut ac, &mut textures))
+        g.bench_function("advance + pose + skin + refresh + prepare", |b| {
+            b.iter(|| frame_cpu(&mut ac, &mut scene))
+        });
+        g.bench_function("advance + pose + skin + rebuild scene + prepare", |b| {
+            b.iter(|| rebuild_cpu(&mut ac, &mut textures))
         });
         g.bench_function("baseline: copy bind-pose vertices", |b| {
             b.iter(|| baseline_cpu(&mut out))
         });
         g.finish();
     }
-    let prep = best(200, || frame_cpu(&mut ac, &mut textures));
+    let prep = best(200, || frame_cpu(&mut ac, &mut scene));
+    let rebuild = best(200, || rebuild_cpu(&mut ac, &mut textures));
+    println!(
+        "hanim1 CPU frame with a full scene rebuild: {:.1} µs",
+        rebuild * 1e6
+    );
     let base = best(200, || baseline_cpu(&mut out));
 
     // ---- GPU frames at 1280 × 720 ----

@@ -144,4 +144,37 @@ impl AnimatedClump {
             .collect();
         scene.add_clump_with(&mut self.clump, textures, in_world, &sk);
     }
+
+    /// Refreshes the atomics [`add_to_scene`](Self::add_to_scene) put into `scene` at
+    /// `first..` after an [`update`](Self::update): skinned positions and normals and the
+    /// frames' LTMs, keeping meshes and materials (the per-frame upload path).
+    pub fn refresh_scene(&mut self, scene: &mut Scene, first: usize) -> Result<()> {
+        let n = self.clump.atomics.len();
+        self.clump.sync_dirty();
+        for k in 0..n {
+            let i = n - 1 - k;
+            let Some(d) = scene.atomics.get_mut(first + k) else {
+                return Err(RenderError::Scene(format!(
+                    "refresh_scene: the scene has no atomic {}",
+                    first + k
+                )));
+            };
+            if let Ok(f) = u32::try_from(self.clump.atomics[i].frame) {
+                if let Ok(ltm) = self.clump.frames.get_ltm(FrameId(f)) {
+                    d.ltm = ltm;
+                }
+            }
+            if let Some(v) = &self.skinned[i] {
+                if d.geometry.positions.len() == v.positions.len() {
+                    d.geometry.positions.copy_from_slice(&v.positions);
+                }
+                if let Some(nrm) = d.geometry.normals.as_mut() {
+                    if nrm.len() == v.normals.len() {
+                        nrm.copy_from_slice(&v.normals);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
 }
