@@ -203,3 +203,66 @@ fn empty_and_unlit_scenes_draw_the_clear_colour() {
     let img = render(&mut r, &s);
     assert!(img.pixels.chunks_exact(4).all(|p| p == [0, 0, 0, 255]));
 }
+
+#[test]
+fn wgpu_validation_errors_become_err() {
+    let Some(r) = renderer() else { return };
+    // MAP_READ with MAP_WRITE is invalid without MAPPABLE_PRIMARY_BUFFERS: a validation error.
+    let res = r.gpu.checked(|| {
+        let _b = r.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("invalid"),
+            size: 16,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::MAP_WRITE,
+            mapped_at_creation: false,
+        });
+        Ok(())
+    });
+    assert!(matches!(res, Err(RenderError::Gpu(_))), "{res:?}");
+    // And the renderer keeps working afterwards.
+    drop(r);
+    let Some(mut r) = renderer() else { return };
+    let s = canonical_scene();
+    assert!(r.render(&s, 8, 8, Rgba::WHITE).is_ok());
+}
+
+#[test]
+fn material_uv_matrix_transforms_texture_coordinates() {
+    use rw_render::material::DrawMaterial;
+    use rw_render::texture::SamplerKey;
+    use std::sync::Arc;
+    let Some(mut r) = renderer() else { return };
+    let tex = Arc::new(
+        RenderTexture::new(
+            "rb",
+            vec![rw_core::native::RgbaImage {
+                width: 2,
+                height: 1,
+                pixels: vec![255, 0, 0, 255, 0, 0, 255, 255],
+            }],
+            false,
+        )
+        .unwrap(),
+    );
+    let mut g = quad(5.0, 1.0, flags::POSITIONS | flags::TEXTURED);
+    g.uvs = Some(vec![Vec2::new(0.25, 0.5); 4]);
+    let mut m = DrawMaterial {
+        texture: Some(tex),
+        sampler: SamplerKey {
+            filter: rw_core::texture::filter::NEAREST,
+            address_u: 1,
+            address_v: 1,
+        },
+        ..DrawMaterial::default()
+    };
+    let mut s = canonical_scene();
+    s.atomics.push(atomic(g.clone(), m.clone()));
+    assert_eq!(
+        px(&render(&mut r, &s), 32, 32),
+        [255, 0, 0, 255],
+        "identity: red texel"
+    );
+    // u' = u + 0.5 (the MatFX/UV-animation hook): the blue texel.
+    m.uv_matrix = [[1.0, 0.0, 0.5], [0.0, 1.0, 0.0]];
+    s.atomics[0].materials[0] = m;
+    assert_eq!(px(&render(&mut r, &s), 32, 32), [0, 0, 255, 255]);
+}
