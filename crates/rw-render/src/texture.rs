@@ -137,6 +137,16 @@ impl RenderTexture {
     pub fn from_raster(name: &str, r: &Raster) -> Result<RenderTexture> {
         let mut levels = r.levels().to_vec();
         let fmt = r.format();
+        // §7.3: the palette's colour format is the raster's pixel format; PAL8|888 (and any
+        // palette without an alpha channel) forces a = 255.
+        if fmt & (raster::FORMAT_PAL8 | raster::FORMAT_PAL4) != 0 && !format_has_alpha_channel(fmt)
+        {
+            for l in &mut levels {
+                for p in l.pixels.chunks_exact_mut(4) {
+                    p[3] = 255;
+                }
+            }
+        }
         let auto = (fmt & raster::FORMAT_MIPMAP != 0 && fmt & raster::FORMAT_AUTOMIPMAP != 0)
             || r.native().is_some_and(|n| n.auto_mipmap);
         if auto && levels.len() == 1 {

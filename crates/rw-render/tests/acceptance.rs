@@ -1012,3 +1012,74 @@ fn t36_clump_order_exact() {
         .collect();
     assert_eq!(names, ["atomic 2", "atomic 1", "atomic 0"]);
 }
+
+/// D3D9 native texture of one level with the given raw level bytes (and palette).
+fn raw_d3d9(
+    format: rw_core::native::PixelFormat,
+    w: u32,
+    h: u32,
+    level: Vec<u8>,
+    palette: Option<Vec<u8>>,
+) -> rw_core::native::NativeTexture {
+    use rw_core::native::{NativeTexture, PLATFORM_D3D9};
+    let img = RgbaImage::new(w, h).unwrap();
+    let mut n = NativeTexture::from_rgba(PLATFORM_D3D9, "raw", format, &[img]).unwrap();
+    let d = n.d3d_mut().unwrap();
+    d.levels[0] = level;
+    if let Some(p) = palette {
+        d.palette = Some(p);
+    }
+    n
+}
+
+fn texel0(n: &rw_core::native::NativeTexture) -> [u8; 4] {
+    let r = rw_core::raster::Raster::from_native(n).unwrap();
+    let t = RenderTexture::from_raster("raw", &r).unwrap();
+    t.levels[0].pixel(0, 0).unwrap()
+}
+
+#[test]
+fn t32_palettes_and_bit_depths() {
+    use rw_core::native::PixelFormat;
+    let px16 = |v: u16| v.to_le_bytes().repeat(16);
+    assert_eq!(
+        texel0(&raw_d3d9(PixelFormat::C1555, 4, 4, px16(0x7C00), None)),
+        [255, 0, 0, 0]
+    );
+    assert_eq!(
+        texel0(&raw_d3d9(PixelFormat::C565, 4, 4, px16(0x07E0), None)),
+        [0, 255, 0, 255]
+    );
+    assert_eq!(
+        texel0(&raw_d3d9(PixelFormat::C4444, 4, 4, px16(0xF00F), None)),
+        [0, 0, 255, 255]
+    );
+    // PAL8|888 with palette alpha 0 → alpha 255.
+    let mut pal = vec![0u8; 256 * 4];
+    pal[..4].copy_from_slice(&[10, 20, 30, 0]);
+    let mut n = raw_d3d9(PixelFormat::Pal8, 4, 4, vec![0; 16], Some(pal));
+    n.d3d_mut().unwrap().raster_format = rw_core::raster::FORMAT_PAL8 | rw_core::raster::FORMAT_888;
+    assert_eq!(texel0(&n)[3], 255);
+    // DXT1 without the alpha flag: a 3-colour block (c0 ≤ c1) whose texels all use index 3
+    // decode black; the raster is opaque, so blending stays off and black is drawn.
+    let mut block = vec![0x00, 0x00, 0xFF, 0xFF];
+    block.extend_from_slice(&[0xFF; 4]);
+    let mut n = raw_d3d9(PixelFormat::Dxt1, 4, 4, block, None);
+    if let Some(d) = n.d3d_mut() {
+        if let rw_core::native::D3dVariant::D3d9 { flags, .. } = &mut d.variant {
+            *flags &= !1; // no HAS_ALPHA
+        }
+    }
+    let r = rw_core::raster::Raster::from_native(&n).unwrap();
+    assert!(!rw_render::texture::raster_has_alpha(&r));
+    let t = RenderTexture::from_raster("dxt1", &r).unwrap();
+    assert_eq!(t.levels[0].pixel(0, 0).unwrap()[..3], [0, 0, 0]);
+    let Some(mut rr) = renderer() else { return };
+    let mut s = canonical_scene();
+    s.atomics.push(atomic(
+        quad(5.0, 1.0, TEX),
+        textured(Arc::new(t), filter::NEAREST, address::WRAP, address::WRAP),
+    ));
+    let c = centre(&mut rr, &s);
+    assert_eq!(c[..3], [0, 0, 0], "opaque black drawn");
+}
