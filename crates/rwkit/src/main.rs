@@ -17,6 +17,7 @@ mod morph;
 mod pick;
 mod plugins;
 mod pose;
+mod render;
 mod uvanim;
 mod world;
 
@@ -171,6 +172,9 @@ enum Command {
         #[command(subcommand)]
         command: world::WorldCommand,
     },
+    /// Draw a clump or world headless (wgpu, Vulkan) into a PNG: `render FILE -o OUT.png`,
+    /// `render --sample -o OUT.png`.
+    Render(render::RenderArgs),
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -249,6 +253,7 @@ fn main() -> ExitCode {
             json,
         ),
         Command::World { command } => world::run(command),
+        Command::Render(args) => render::run(&args),
         Command::Convert {
             input,
             output,
