@@ -13,8 +13,8 @@ use crate::stream::{LibraryId, Writer};
 use crate::texture::Texture;
 use crate::types::{Rgba, RwMatrix, TexCoords, V3d};
 
-/// A unit cube clump: one frame, one geometry (8 vertices, 12 triangles, normals, prelight,
-/// one UV set, a BinMesh), one material with a texture named `cube`, one atomic.
+/// A unit cube clump: one frame, one geometry (24 vertices, 12 triangles, normals, prelight,
+/// one UV set, a BinMesh; four vertices a face), one material with a texture named `cube`, one atomic.
 pub fn cube_clump() -> Result<Clump> {
     let lib = LibraryId::DEFAULT;
     let mut clump = Clump::new(lib);
@@ -28,42 +28,42 @@ pub fn cube_clump() -> Result<Clump> {
         extension: Extension::new(lib),
     }])?;
     let format = flags::TEXTURED | flags::PRELIT | flags::NORMALS | flags::LIGHT;
-    let mut g = Geometry::new(8, 12, format)?;
-    let t = &mut g.morph_targets[0];
-    for i in 0..8 {
-        let v = V3d::new(
-            if i & 1 != 0 { 0.5 } else { -0.5 },
-            if i & 2 != 0 { 0.5 } else { -0.5 },
-            if i & 4 != 0 { 0.5 } else { -0.5 },
-        );
-        t.vertices[i] = v;
-        t.normals[i] = v.normalize();
-        g.tex_coords[0][i] = TexCoords {
-            u: (i & 1) as f32,
-            v: ((i >> 1) & 1) as f32,
-        };
-        g.prelit.as_mut().expect("PRELIT allocates colours")[i] = Rgba::new(0, 0, 0, 255);
-    }
-    t.bounding_sphere = t.calc_bounding_sphere();
-    // Two counter-clockwise triangles per face (seen from outside).
-    let quads: [[u16; 4]; 6] = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
+    let mut g = Geometry::new(24, 12, format)?;
+    // Four vertices a face (its own normal and a full 0..1 UV square), two counter-clockwise
+    // triangles a face seen from outside. Each face: outward normal, then the in-face axes
+    // u and v (u × v = normal).
+    let faces: [[V3d; 3]; 6] = [
+        [V3d::Z, V3d::X, V3d::Y],
+        [V3d::NEG_Z, V3d::NEG_X, V3d::Y],
+        [V3d::X, V3d::NEG_Z, V3d::Y],
+        [V3d::NEG_X, V3d::Z, V3d::Y],
+        [V3d::Y, V3d::X, V3d::NEG_Z],
+        [V3d::NEG_Y, V3d::X, V3d::Z],
     ];
-    for (i, q) in quads.iter().enumerate() {
-        g.triangles[2 * i] = Triangle {
-            vertices: [q[0], q[1], q[2]],
+    let corners = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+    for (f, [n, u, v]) in faces.iter().enumerate() {
+        for (k, (cu, cv)) in corners.iter().enumerate() {
+            let i = 4 * f + k;
+            g.morph_targets[0].vertices[i] = *n * 0.5 + *u * (cu - 0.5) + *v * (cv - 0.5);
+            g.morph_targets[0].normals[i] = *n;
+            g.tex_coords[0][i] = TexCoords {
+                u: *cu,
+                v: 1.0 - cv,
+            };
+            g.prelit.as_mut().expect("PRELIT allocates colours")[i] = Rgba::new(0, 0, 0, 255);
+        }
+        let b = 4 * f as u16;
+        g.triangles[2 * f] = Triangle {
+            vertices: [b, b + 1, b + 2],
             material: 0,
         };
-        g.triangles[2 * i + 1] = Triangle {
-            vertices: [q[0], q[2], q[3]],
+        g.triangles[2 * f + 1] = Triangle {
+            vertices: [b, b + 2, b + 3],
             material: 0,
         };
     }
+    let t = &mut g.morph_targets[0];
+    t.bounding_sphere = t.calc_bounding_sphere();
     let mut m = Material::new(lib);
     m.texture = Some(Texture::new("cube", lib));
     g.materials.push(m);

@@ -35,7 +35,7 @@ fn info_sample_text_and_json() {
     assert!(o.status.success());
     let s = stdout(&o);
     assert!(s.contains("clump [0x10] @0"), "{s}");
-    assert!(s.contains("8 vertices, 12 triangles"), "{s}");
+    assert!(s.contains("24 vertices, 12 triangles"), "{s}");
     let o = rwkit(&["info", "--sample", "--json"]);
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
