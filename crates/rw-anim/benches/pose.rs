@@ -108,6 +108,18 @@ fn main() {
     let mut play = HierarchyAnim::new(&hierarchy).expect("playback state");
     play.set_current_anim(anim.clone()).expect("anim0 plays");
 
+    if let Some(v) = std::env::var_os("POSE_BENCH_ONCE") {
+        // A fixed number of poses and no timing, for instruction counts under callgrind
+        // (`--toggle-collect='*add_anim_time*'` / `'*update_matrices*'`).
+        let poses: usize = v.to_str().and_then(|s| s.parse().ok()).unwrap_or(20_000);
+        for _ in 0..poses {
+            play.add_anim_time(black_box(STEP)).unwrap();
+            play.update_matrices(&mut hierarchy, &mut frames).unwrap();
+            black_box(hierarchy.matrix_array());
+        }
+        return;
+    }
+
     let mut c = Criterion::default()
         .configure_from_args()
         .warm_up_time(Duration::from_secs(1))

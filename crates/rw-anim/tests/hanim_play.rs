@@ -1400,3 +1400,59 @@ fn std_key_fast_path_is_bit_for_bit_the_general_path() {
     r.update(&mut play);
     assert!(r.h.matrix_array().unwrap().iter().all(finite));
 }
+
+/// §3.7a Interpolate, per node: the frames `RpHAnimHierarchyAddAnimTime` /
+/// `RpHAnimHierarchySubAnimTime` produce through the batched, pair-cached loop
+/// (`stdkey::interpolate_nodes_cached`) are, bit for bit, `RpHAnimKeyFrameInterpolate`
+/// (`stdkey::interpolate`, the scalar formula) of each node's current keyframe pair at the
+/// current time: hanim1 × anim0 and anim1 over two durations in 1/60 s steps, then backwards
+/// steps, a wrap and an animation switch.
+#[test]
+fn std_key_interpolate_batched_is_bit_for_bit_rp_hanim_key_frame_interpolate() {
+    let Some(root) = corpus() else { return };
+    let e = engine();
+    let r = rig(&root, "rwsdk37/examples/hanim1/models/clump.dff", &e);
+    let bits =
+        |f: &HAnimInterpFrame| [f.q.x, f.q.y, f.q.z, f.q.w, f.t.x, f.t.y, f.t.z].map(f32::to_bits);
+    let mut play = HierarchyAnim::new(&r.h).unwrap();
+    for file in ["anim0.anm", "anim1.anm"] {
+        let any = read_anim(&root, &format!("rwsdk37/examples/hanim1/models/{file}"));
+        let keys = any.downcast_ref::<StdKeyScheme>().unwrap().frames.clone();
+        let a: Arc<dyn PlayableAnimation<HAnimInterpFrame>> = any.into_playable().unwrap();
+        play.set_current_anim(a.clone()).unwrap();
+        let check = |play: &HierarchyAnim, what: &str| {
+            let t = play.current_time();
+            let interp = play.interpolator();
+            let mut spherical = 0;
+            for (n, f) in play.frames().iter().enumerate() {
+                let (k1, k2) = interp.key_frame_pair(n).unwrap();
+                let want = stdkey::interpolate(&keys[k1], &keys[k2], t);
+                assert_eq!(bits(f), bits(&want), "{file} {what} node {n} at {t}");
+                spherical += usize::from(quat::dot(keys[k1].data.q, keys[k2].data.q).abs() < 0.999);
+            }
+            spherical
+        };
+        let mut spherical = 0;
+        let steps = (2.0 * a.duration() * 60.0) as usize + 3;
+        for s in 0..steps {
+            play.add_anim_time(1.0 / 60.0).unwrap();
+            spherical += check(&play, &format!("step {s}"));
+        }
+        for (back, dt) in [
+            (true, 0.05),
+            (true, 1.0 / 60.0),
+            (false, 0.3),
+            (true, 5.0),
+            (false, 7.5),
+        ] {
+            if back {
+                play.sub_anim_time(dt).unwrap();
+            } else {
+                play.add_anim_time(dt).unwrap();
+            }
+            check(&play, &format!("back {back} by {dt}"));
+        }
+        // Both branches of the formula were exercised.
+        assert!(spherical > 0, "{file}: no spherical pair was played");
+    }
+}

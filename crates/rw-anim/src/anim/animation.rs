@@ -17,7 +17,9 @@ use rw_core::stream::{ChunkRef, LibraryId, Reader, Writer};
 
 use super::order::{self, derive_num_nodes, validate_keyframes, NodeKey};
 use super::play::PlayState;
-use super::scheme::{InterpFrame, KeyFrame, KeyFrameCallbacks, PrevLinks, Scheme, SchemeInfo};
+use super::scheme::{
+    InterpFrame, KeyFrame, KeyFrameCallbacks, PairCache, PrevLinks, Scheme, SchemeInfo,
+};
 
 /// `rtANIMSTREAMCURRENTVERSION`: the version word of every ANM body.
 pub const ANIM_STREAM_VERSION: i32 = 0x100;
@@ -46,6 +48,18 @@ pub trait PlayableAnimation<F: InterpFrame>: Send + Sync + 'static {
     /// `keyFrameInterpolateCB` for every node: `out[n]` = the interpolation of the keyframe
     /// pair `pairs[n]` at `time` (nodes whose pair is out of range are left alone).
     fn interpolate_nodes(&self, pairs: &[[u32; 2]], time: f32, out: &mut [F]);
+    /// [`interpolate_nodes`](PlayableAnimation::interpolate_nodes) with the interpolator's
+    /// [`PairCache`] (the same results); the default ignores the cache.
+    fn interpolate_nodes_cached(
+        &self,
+        pairs: &[[u32; 2]],
+        time: f32,
+        out: &mut [F],
+        cache: &mut PairCache,
+    ) {
+        let _ = cache;
+        self.interpolate_nodes(pairs, time, out);
+    }
     /// Whether an interpolator of `num_nodes` nodes can play the animation
     /// ([`validate_keyframes`]).
     fn validate(&self, num_nodes: usize) -> Result<()>;
@@ -451,14 +465,18 @@ impl<S: Scheme> PlayableAnimation<S::Frame> for Animation<S> {
         self.frames.get(index).and_then(|k| k.prev)
     }
     fn interpolate_nodes(&self, pairs: &[[u32; 2]], time: f32, out: &mut [S::Frame]) {
-        for (pair, o) in pairs.iter().zip(out.iter_mut()) {
-            if let (Some(k1), Some(k2)) = (
-                self.frames.get(pair[0] as usize),
-                self.frames.get(pair[1] as usize),
-            ) {
-                *o = self.scheme.interpolate(k1, k2, time, &self.custom);
-            }
-        }
+        self.scheme
+            .interpolate_nodes(&self.frames, pairs, time, &self.custom, out);
+    }
+    fn interpolate_nodes_cached(
+        &self,
+        pairs: &[[u32; 2]],
+        time: f32,
+        out: &mut [S::Frame],
+        cache: &mut PairCache,
+    ) {
+        self.scheme
+            .interpolate_nodes_cached(&self.frames, pairs, time, &self.custom, out, cache);
     }
     fn validate(&self, num_nodes: usize) -> Result<()> {
         Animation::validate(self, num_nodes)

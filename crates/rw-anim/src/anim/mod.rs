@@ -42,6 +42,7 @@ pub use animation::{
 pub use interpolator::{AnimCallBack, CallbackAction, Interpolator, Operand};
 pub use order::{sort_keyframes, NodeKey};
 pub use registry::{AnimRegistry, ANIM_TOOLKIT_ID, MAX_SCHEMES};
+pub use scheme::PairCache;
 pub use scheme::{
     InterpFrame, KeyFrame, KeyFrameCallbacks, PrevLinks, Scheme, SchemeInfo, StreamedKeyFrames,
 };

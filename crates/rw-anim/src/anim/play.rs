@@ -4,7 +4,7 @@
 //! directly to sample an animation.
 
 use super::animation::PlayableAnimation;
-use super::scheme::InterpFrame;
+use super::scheme::{InterpFrame, PairCache};
 
 /// Wrap iterations done one duration at a time before falling back to a remainder (RenderWare
 /// subtracts the duration in a loop, which never ends once the time is so large that
@@ -54,6 +54,8 @@ pub(crate) struct PlayState<F> {
     pub(crate) pairs: Vec<[u32; 2]>,
     pub(crate) frames: Vec<F>,
     last_node: usize,
+    /// The scheme's per-pair scratch, cleared when an animation starts.
+    cache: PairCache,
 }
 
 impl<F: InterpFrame> PlayState<F> {
@@ -64,6 +66,7 @@ impl<F: InterpFrame> PlayState<F> {
             pairs: vec![[0, 0]; num_nodes],
             frames: vec![F::default(); num_nodes],
             last_node: 0,
+            cache: PairCache::default(),
         }
     }
 
@@ -81,6 +84,7 @@ impl<F: InterpFrame> PlayState<F> {
     pub(crate) fn start<A: ?Sized + PlayableAnimation<F>>(&mut self, anim: &A) {
         self.current_time = 0.0;
         self.reset_pairs();
+        self.cache.clear();
         anim.interpolate_nodes(&self.pairs, 0.0, &mut self.frames);
     }
 
@@ -143,7 +147,7 @@ impl<F: InterpFrame> PlayState<F> {
         }
         self.current_time = t;
         self.advance(anim, t);
-        anim.interpolate_nodes(&self.pairs, t, &mut self.frames);
+        anim.interpolate_nodes_cached(&self.pairs, t, &mut self.frames, &mut self.cache);
         (triggered, looped)
     }
 
@@ -188,7 +192,7 @@ impl<F: InterpFrame> PlayState<F> {
             *pair = [k1, k2];
         }
         self.next = None;
-        anim.interpolate_nodes(&self.pairs, t, &mut self.frames);
+        anim.interpolate_nodes_cached(&self.pairs, t, &mut self.frames, &mut self.cache);
         (triggered, false)
     }
 }

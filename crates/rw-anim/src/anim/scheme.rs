@@ -61,6 +61,26 @@ impl<K> KeyFrame<K> {
     }
 }
 
+/// Scratch an interpolator (`RtAnimInterpolator`) keeps for its scheme's interpolation loop
+/// ([`Scheme::interpolate_nodes_cached`]): what the standard HAnim scheme derives from each
+/// node's keyframe pair, for the animation it was filled from. Cleared when an animation is
+/// set; an entry is rebuilt whenever its node's pair differs from the one it was made for.
+#[derive(Debug, Clone, Default)]
+pub struct PairCache {
+    /// The keyframe array the entries were made from (address, length).
+    pub(crate) source: (usize, usize),
+    /// Per node: the standard scheme's pair data.
+    pub(crate) std: Vec<crate::stdkey::StdPair>,
+}
+
+impl PairCache {
+    /// Forgets every entry.
+    pub fn clear(&mut self) {
+        self.source = (0, 0);
+        self.std.clear();
+    }
+}
+
 /// The streamed `prevFrame` links of an `RtAnimAnimation` (spec §4.2): linked keyframes store
 /// `index × keyframe size`; a node's first keyframe has no previous keyframe, and RenderWare
 /// writes junk there (`0 − (RwInt32)pFrames`). The junk read from a stream is kept per keyframe
@@ -166,6 +186,44 @@ pub trait Scheme: Send + Sync + 'static {
         time: f32,
         custom: &Self::Custom,
     ) -> Self::Frame;
+
+    /// `keyFrameInterpolateCB` for every node of an interpolator (the loop of
+    /// `RtAnimInterpolatorAddAnimTime`): `out[n]` = [`interpolate`](Scheme::interpolate) of
+    /// the keyframe pair `pairs[n]` (indices into `frames`) at `time`; nodes whose pair is out
+    /// of range are left alone. A scheme may override it with a faster loop of the same
+    /// results.
+    fn interpolate_nodes(
+        &self,
+        frames: &[KeyFrame<Self::Key>],
+        pairs: &[[u32; 2]],
+        time: f32,
+        custom: &Self::Custom,
+        out: &mut [Self::Frame],
+    ) {
+        for (pair, o) in pairs.iter().zip(out.iter_mut()) {
+            if let (Some(k1), Some(k2)) =
+                (frames.get(pair[0] as usize), frames.get(pair[1] as usize))
+            {
+                *o = self.interpolate(k1, k2, time, custom);
+            }
+        }
+    }
+
+    /// [`interpolate_nodes`](Scheme::interpolate_nodes) with the interpolator's
+    /// [`PairCache`], where a scheme may keep what it derives from each node's keyframe pair
+    /// (rebuilt when the pair changes); the same results. The default ignores the cache.
+    fn interpolate_nodes_cached(
+        &self,
+        frames: &[KeyFrame<Self::Key>],
+        pairs: &[[u32; 2]],
+        time: f32,
+        custom: &Self::Custom,
+        out: &mut [Self::Frame],
+        cache: &mut PairCache,
+    ) {
+        let _ = cache;
+        self.interpolate_nodes(frames, pairs, time, custom, out);
+    }
 
     /// `keyFrameAddCB(out, in1, in2)`: `in1 + in2` (delta animation).
     fn add(&self, in1: &Self::Frame, in2: &Self::Frame) -> Self::Frame;
