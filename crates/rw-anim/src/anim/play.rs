@@ -91,37 +91,37 @@ impl<F: InterpFrame> PlayState<F> {
     /// Consumes keyframes whose previous keyframe is not later than `t`.
     fn advance<A: ?Sized + PlayableAnimation<F>>(&mut self, anim: &A, t: f32) {
         let n = self.pairs.len();
+        let Some(mut next) = self.next else { return };
         if n == 0 {
             return;
         }
         let total = anim.num_frames();
-        while let Some(next) = self.next {
-            if next >= total {
-                break;
-            }
+        let pairs = &mut self.pairs[..];
+        let mut last = self.last_node;
+        while next < total {
             let Some(p) = anim.key_prev(next) else { break };
             if anim.key_time(p as usize) > t {
                 break;
             }
             // The search starts after the last node updated and wraps around.
-            let start = if self.last_node + 1 >= n {
-                0
-            } else {
-                self.last_node + 1
-            };
+            let start = if last + 1 >= n { 0 } else { last + 1 };
             // Most often the very node searched first (keyframes alternate between nodes).
-            let m = if self.pairs.get(start).is_some_and(|q| q[1] == p) {
+            let m = if pairs.get(start).is_some_and(|q| q[1] == p) {
                 start
             } else {
-                let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
+                let Some(m) = (start..n).chain(0..start).find(|&m| pairs[m][1] == p) else {
                     break;
                 };
                 m
             };
-            self.pairs[m] = [p, next as u32];
-            self.last_node = m;
-            self.next = Some(next + 1);
+            if let Some(slot) = pairs.get_mut(m) {
+                *slot = [p, next as u32];
+            }
+            last = m;
+            next += 1;
         }
+        self.last_node = last;
+        self.next = Some(next);
     }
 
     /// `RtAnimInterpolatorAddAnimTime` without callbacks, for `dt > 0`: returns whether the
