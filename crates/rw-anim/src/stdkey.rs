@@ -201,6 +201,8 @@ pub(crate) struct StdPair {
 enum PairKind {
     /// `cos θ ≥ 0.999`: the linear blend, from the entry.
     Linear,
+    /// As `Linear`, for keyframes at the same time: α = 1 (§8-A38).
+    LinearZeroSpan,
     /// The spherical blend, from the keyframes.
     Spherical,
     /// A keyframe index out of range: the node's frame is left alone.
@@ -247,6 +249,8 @@ impl StdPair {
             pair,
             kind: if c < 1.0 - SLERP_LINEAR_THRESHOLD {
                 PairKind::Spherical
+            } else if k2.time - k1.time == 0.0 {
+                PairKind::LinearZeroSpan
             } else {
                 PairKind::Linear
             },
@@ -275,22 +279,22 @@ pub fn interpolate_nodes_cached(
         if e.pair != *pair {
             *e = StdPair::new(frames, *pair);
         }
-        match e.kind {
-            PairKind::Linear => {
-                let d = e.dt.w;
-                let alpha = if d == 0.0 { 1.0 } else { (time - e.t1.w) / d };
-                o.q = Quat::from_vec4(e.q1 * (1.0 - alpha) + e.q2 * alpha);
-                o.t = (e.t1 + e.dt * alpha).truncate();
-            }
+        // `pair_alpha`, with its zero-span case decided when the entry was made.
+        let alpha = match e.kind {
+            PairKind::Linear => (time - e.t1.w) / e.dt.w,
+            PairKind::LinearZeroSpan => 1.0,
             PairKind::Spherical => {
                 if let (Some(k1), Some(k2)) =
                     (frames.get(pair[0] as usize), frames.get(pair[1] as usize))
                 {
                     *o = slerp_cold(k1, k2, pair_alpha(k1.time, k2.time, time));
                 }
+                continue;
             }
-            PairKind::Missing => {}
-        }
+            PairKind::Missing => continue,
+        };
+        o.q = Quat::from_vec4(e.q1 * (1.0 - alpha) + e.q2 * alpha);
+        o.t = (e.t1 + e.dt * alpha).truncate();
     }
 }
 
