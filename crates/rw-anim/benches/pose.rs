@@ -9,6 +9,9 @@
 //! without it the benchmark says so and does nothing.
 //!
 //! `CARGO_TARGET_DIR=/work/target-play cargo bench -p rw-anim --bench pose`
+//!
+//! With `POSE_BENCH_ONCE=<poses>` the binary plays that many poses without timing and exits
+//! (for instruction counts under callgrind; `POSE_BENCH_ONCE=0` measures the setup alone).
 
 use std::hint::black_box;
 use std::path::PathBuf;
