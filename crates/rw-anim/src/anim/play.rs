@@ -4,7 +4,7 @@
 //! directly to sample an animation.
 
 use super::animation::PlayableAnimation;
-use super::scheme::InterpFrame;
+use super::scheme::{InterpFrame, PairCache};
 
 /// Wrap iterations done one duration at a time before falling back to a remainder (RenderWare
 /// subtracts the duration in a loop, which never ends once the time is so large that
@@ -54,6 +54,8 @@ pub(crate) struct PlayState<F> {
     pub(crate) pairs: Vec<[u32; 2]>,
     pub(crate) frames: Vec<F>,
     last_node: usize,
+    /// The scheme's per-pair scratch, cleared when an animation starts.
+    cache: PairCache,
 }
 
 impl<F: InterpFrame> PlayState<F> {
@@ -64,6 +66,7 @@ impl<F: InterpFrame> PlayState<F> {
             pairs: vec![[0, 0]; num_nodes],
             frames: vec![F::default(); num_nodes],
             last_node: 0,
+            cache: PairCache::default(),
         }
     }
 
@@ -81,43 +84,44 @@ impl<F: InterpFrame> PlayState<F> {
     pub(crate) fn start<A: ?Sized + PlayableAnimation<F>>(&mut self, anim: &A) {
         self.current_time = 0.0;
         self.reset_pairs();
+        self.cache.clear();
         anim.interpolate_nodes(&self.pairs, 0.0, &mut self.frames);
     }
 
     /// Consumes keyframes whose previous keyframe is not later than `t`.
     fn advance<A: ?Sized + PlayableAnimation<F>>(&mut self, anim: &A, t: f32) {
         let n = self.pairs.len();
+        let Some(mut next) = self.next else { return };
         if n == 0 {
             return;
         }
         let total = anim.num_frames();
-        while let Some(next) = self.next {
-            if next >= total {
-                break;
-            }
+        let pairs = &mut self.pairs[..];
+        let mut last = self.last_node;
+        while next < total {
             let Some(p) = anim.key_prev(next) else { break };
             if anim.key_time(p as usize) > t {
                 break;
             }
             // The search starts after the last node updated and wraps around.
-            let start = if self.last_node + 1 >= n {
-                0
-            } else {
-                self.last_node + 1
-            };
+            let start = if last + 1 >= n { 0 } else { last + 1 };
             // Most often the very node searched first (keyframes alternate between nodes).
-            let m = if self.pairs.get(start).is_some_and(|q| q[1] == p) {
+            let m = if pairs.get(start).is_some_and(|q| q[1] == p) {
                 start
             } else {
-                let Some(m) = (start..n).chain(0..start).find(|&m| self.pairs[m][1] == p) else {
+                let Some(m) = (start..n).chain(0..start).find(|&m| pairs[m][1] == p) else {
                     break;
                 };
                 m
             };
-            self.pairs[m] = [p, next as u32];
-            self.last_node = m;
-            self.next = Some(next + 1);
+            if let Some(slot) = pairs.get_mut(m) {
+                *slot = [p, next as u32];
+            }
+            last = m;
+            next += 1;
         }
+        self.last_node = last;
+        self.next = Some(next);
     }
 
     /// `RtAnimInterpolatorAddAnimTime` without callbacks, for `dt > 0`: returns whether the
@@ -143,7 +147,7 @@ impl<F: InterpFrame> PlayState<F> {
         }
         self.current_time = t;
         self.advance(anim, t);
-        anim.interpolate_nodes(&self.pairs, t, &mut self.frames);
+        anim.interpolate_nodes_cached(&self.pairs, t, &mut self.frames, &mut self.cache);
         (triggered, looped)
     }
 
@@ -188,7 +192,7 @@ impl<F: InterpFrame> PlayState<F> {
             *pair = [k1, k2];
         }
         self.next = None;
-        anim.interpolate_nodes(&self.pairs, t, &mut self.frames);
+        anim.interpolate_nodes_cached(&self.pairs, t, &mut self.frames, &mut self.cache);
         (triggered, false)
     }
 }
