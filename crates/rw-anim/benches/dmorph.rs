@@ -41,9 +41,9 @@ impl Case {
 fn touched(k: usize, percent: usize, clustered: bool) -> bool {
     let step = 100 / percent;
     if clustered {
-        (k / 1024) % step == 0
+        (k / 1024).is_multiple_of(step)
     } else {
-        k % step == 0
+        k.is_multiple_of(step)
     }
 }
 

@@ -1227,7 +1227,7 @@ impl Geo<'_> {
             let k = n.div_ceil(SCORE_SAMPLE) as u64;
             let st: Vec<Tri> = tris
                 .iter()
-                .filter(|t| self.tri_hash(t) % k == 0)
+                .filter(|t| self.tri_hash(t).is_multiple_of(k))
                 .copied()
                 .collect();
             let se = self.extents(&st);
