@@ -18,8 +18,13 @@ pub const RTINTSECEDGEEPS: f32 = 1e-5;
 /// input and degenerate triangles).
 #[inline]
 pub fn line_triangle(start: V3d, delta: V3d, v0: V3d, v1: V3d, v2: V3d) -> Option<f32> {
-    let e1 = v1 - v0;
-    let e2 = v2 - v0;
+    line_triangle_edges(start, delta, v0, v1 - v0, v2 - v0)
+}
+
+/// [`line_triangle`] (`RtIntersectionLineTriangle`) with the edges `e1 = v1 − v0` and
+/// `e2 = v2 − v0` precomputed: the same operations, so the same answers bit for bit.
+#[inline]
+pub fn line_triangle_edges(start: V3d, delta: V3d, v0: V3d, e1: V3d, e2: V3d) -> Option<f32> {
     let p = delta.cross(e2);
     let det = e1.dot(p);
     if det <= RTINTSECEPSILON || det.is_nan() {

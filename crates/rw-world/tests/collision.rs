@@ -680,6 +680,7 @@ fn t18_r_at_2_morph_target_interpolation() {
         time: 0.5,
         scale: 1.0,
         position: 0.5,
+        ..Interpolator::default()
     };
     let q = line([0.2, 0.2, 20.0], [0.2, 0.2, -20.0]);
     let mut d = Vec::new();

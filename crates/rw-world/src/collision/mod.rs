@@ -13,6 +13,7 @@
 //! boxes, the centre projection `((C − S)·D)/|D|²` for lines against atomics, `|P − C|/R` for
 //! points, `|c − C|/(r + R)` for spheres and atomics against atomics.
 
+mod accel;
 pub mod query;
 pub mod stream;
 pub mod tree;

@@ -11,6 +11,11 @@ use rw_core::types::{BBox, RwMatrix, Sphere, V3d};
 use rw_core::world::World;
 use rw_core::world_walk::{SectorId, WorldWalk};
 
+use std::sync::OnceLock;
+
+use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
+
+use super::accel::{Accel, Hit, Ray};
 use super::tree::{CollTree, SplitBounds};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
@@ -244,6 +249,42 @@ struct SectorData<'w> {
     tris: Vec<[u16; 3]>,
     tree: Option<&'w CollTree>,
     bounds: Option<SplitBounds>,
+    /// Built on the first query that reaches the sector.
+    accel: OnceLock<Option<Accel>>,
+}
+
+impl SectorData<'_> {
+    /// The tree, its tight boxes and the acceleration structure, when the sector has a
+    /// valid tree.
+    fn accelerated(&self) -> Option<(&CollTree, &SplitBounds, &Accel)> {
+        let tree = self.tree?;
+        let bounds = self.bounds.as_ref()?;
+        let acc = self
+            .accel
+            .get_or_init(|| Accel::build(tree, self.verts, &self.tris))
+            .as_ref()?;
+        Some((tree, bounds, acc))
+    }
+}
+
+/// Reports the sorted `hits` of one sector; `Break` when the callback stopped.
+fn report<F>(id: SectorId, acc: &Accel, p: &Prim, hits: &[Hit], cb: &mut F) -> ControlFlow<()>
+where
+    F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+{
+    for &(_, slot, _) in hits {
+        let (index, v) = acc.triangle(slot);
+        if let Some((normal, d)) = test_triangle(p, &v) {
+            let ct = CollisionTriangle {
+                normal,
+                point: v[0],
+                index,
+                vertices: v,
+            };
+            cb(id, &ct, d)?;
+        }
+    }
+    ControlFlow::Continue(())
 }
 
 /// A world prepared for repeated collision queries: its [`WorldWalk`] and, per sector, the
@@ -253,6 +294,8 @@ struct SectorData<'w> {
 pub struct CollisionWorld<'w> {
     walk: WorldWalk<'w>,
     sectors: Vec<SectorData<'w>>,
+    /// Walk the collision trees only (no [`Accel`]): the reference the tests compare with.
+    plain: bool,
 }
 
 impl<'w> CollisionWorld<'w> {
@@ -271,10 +314,15 @@ impl<'w> CollisionWorld<'w> {
                     tris,
                     tree,
                     bounds,
+                    accel: OnceLock::new(),
                 }
             })
             .collect();
-        CollisionWorld { walk, sectors }
+        CollisionWorld {
+            walk,
+            sectors,
+            plain: false,
+        }
     }
 
     /// The world's walking view.
@@ -295,6 +343,13 @@ impl<'w> CollisionWorld<'w> {
         })
     }
 
+    fn accelerated(&self, id: SectorId) -> Option<(&CollTree, &SplitBounds, &Accel)> {
+        if self.plain {
+            return None;
+        }
+        self.sectors[id.index()].accelerated()
+    }
+
     fn run<F>(&self, p: &Prim, clip: bool, brute: bool, cb: &mut F)
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
@@ -303,10 +358,36 @@ impl<'w> CollisionWorld<'w> {
             Prim::Line { start, delta } => {
                 let pad = line_pad(*start, *delta, &self.walk.bbox());
                 let mut far = T_MAX;
+                let mut hits = Vec::new();
                 let mut it =
                     self.walk
                         .sectors_along_line_padded(*start, *start + *delta, T_MIN, T_MAX, pad);
                 while let Some(ls) = it.next() {
+                    if let Some((tree, bounds, acc)) = self.accelerated(ls.sector) {
+                        let tpad = line_pad(*start, *delta, &tree.bbox);
+                        let Some((t0, _)) =
+                            clip_line_to_bbox(*start, *delta, &tree.bbox, tpad, T_MIN, far)
+                        else {
+                            continue;
+                        };
+                        let ray = Ray::new(*start, *delta, tpad);
+                        if clip {
+                            // Only the sector's first nearest hit can win `first_hit`.
+                            if let Some((slot, d)) =
+                                acc.line_first(tree, bounds, &ray, t0, T_MAX, &mut far)
+                            {
+                                let h = [(0, slot, d)];
+                                let _ = report(ls.sector, acc, p, &h, cb);
+                            }
+                            it.set_far_clip(far);
+                        } else {
+                            acc.line_hits(tree, bounds, &ray, t0, T_MAX, &mut hits);
+                            if report(ls.sector, acc, p, &hits, cb).is_break() {
+                                return;
+                            }
+                        }
+                        continue;
+                    }
                     let Some(t) = self.tris(ls.sector, brute) else {
                         continue;
                     };
@@ -319,20 +400,24 @@ impl<'w> CollisionWorld<'w> {
                     }
                 }
             }
-            Prim::Sphere(s) => {
-                for id in self.walk.sectors_in_bbox(&sphere_cube(s)) {
-                    if let Some(t) = self.tris(id, brute) {
-                        let mut far = T_MAX;
-                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d))
-                            .is_break()
-                        {
+            Prim::Sphere(_) | Prim::Box(_) => {
+                let cube = match p {
+                    Prim::Sphere(s) => sphere_cube(s),
+                    Prim::Box(b) => *b,
+                    Prim::Line { .. } => unreachable!("matched above"),
+                };
+                let mut hits = Vec::new();
+                for id in self.walk.sectors_in_bbox(&cube) {
+                    if let Some((tree, _, acc)) = self.accelerated(id) {
+                        if !bbox_overlap(&tree.bbox, &cube) {
+                            continue;
+                        }
+                        acc.bbox_hits(&cube, |v| test_triangle(p, v).map(|x| x.1), &mut hits);
+                        if report(id, acc, p, &hits, cb).is_break() {
                             return;
                         }
+                        continue;
                     }
-                }
-            }
-            Prim::Box(b) => {
-                for id in self.walk.sectors_in_bbox(b) {
                     if let Some(t) = self.tris(id, brute) {
                         let mut far = T_MAX;
                         if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d))
@@ -672,4 +757,148 @@ where
         .atomic_geometry(i)
         .ok_or_else(|| invalid(F, format!("atomic {i} has no geometry")))?;
     atomic_for_all_intersections(g, &ltm, &interp, p, cb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::{world_build_data, Line};
+    use crate::simple_bsp::{build_world, Triangle};
+
+    struct Rng(u64);
+    impl Rng {
+        fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn v(&mut self, s: f32) -> V3d {
+            V3d::new(self.unit() * s, self.unit() * s, self.unit() * s)
+        }
+    }
+
+    /// Random triangles, an integer grid of coplanar triangles (edge and vertex hits: equal
+    /// distances) and exact duplicates (ties), so that the order rules are exercised.
+    fn scene() -> Vec<Triangle> {
+        let mut rng = Rng(0x1234_5678);
+        let mut t = Vec::new();
+        for _ in 0..1500 {
+            let c = rng.v(100.0);
+            t.push([c, c + rng.v(8.0), c + rng.v(8.0)]);
+        }
+        for i in 0..30 {
+            for j in 0..30 {
+                let p = |a: i32, b: i32| V3d::new(a as f32 * 2.0, 50.0, b as f32 * 2.0);
+                let (a, b) = (i, j);
+                t.push([p(a, b), p(a, b + 1), p(a + 1, b)]);
+                t.push([p(a + 1, b), p(a, b + 1), p(a + 1, b + 1)]);
+            }
+        }
+        let dup: Vec<Triangle> = t.iter().step_by(7).copied().collect();
+        t.extend(dup);
+        t
+    }
+
+    type Rec = (usize, usize, u32, [u32; 3]);
+
+    fn rec(s: SectorId, ct: &CollisionTriangle, d: f32, out: &mut Vec<Rec>) {
+        let n = ct.normal;
+        out.push((
+            s.index(),
+            ct.index,
+            d.to_bits(),
+            [n.x.to_bits(), n.y.to_bits(), n.z.to_bits()],
+        ));
+    }
+
+    fn all(cw: &CollisionWorld<'_>, p: &Intersection) -> Vec<Rec> {
+        let mut out = Vec::new();
+        cw.for_all_intersections(p, |s, ct, d| {
+            rec(s, ct, d, &mut out);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        out
+    }
+
+    /// The accelerated queries of a prepared world report exactly what the collision-tree
+    /// walk reports — same triangles, same order, same distances and normals bit for bit
+    /// (R-WT-2, R-WT-4, R-CB-1; the T11 equivalence kept by the acceleration structure) —
+    /// for lines (random, axis-aligned, through grid vertices), first hits, spheres and
+    /// boxes, and stop at the same callback on `Break`.
+    #[test]
+    fn accel_matches_tree_walk_order_and_distances() {
+        let mut world = build_world(&scene(), 300, None);
+        world_build_data(&mut world).unwrap();
+        let fast = CollisionWorld::new(&world);
+        let mut slow = CollisionWorld::new(&world);
+        slow.plain = true;
+        assert!(fast.walk().sectors().len() > 4);
+        let mut rng = Rng(99);
+        let mut prims = Vec::new();
+        for k in 0..600 {
+            let a = rng.v(110.0) - V3d::splat(5.0);
+            let b = match k % 4 {
+                0 => rng.v(110.0) - V3d::splat(5.0),
+                1 => V3d::new(a.x, a.y, 120.0 - a.z),
+                _ => a + (rng.v(2.0) - V3d::ONE) * 200.0,
+            };
+            prims.push(Intersection::Line(Line::new(a, b)));
+        }
+        for i in 0..30 {
+            for j in 0..30 {
+                let (x, z) = (i as f32 * 2.0, j as f32 * 2.0);
+                let top = V3d::new(x, 60.0, z);
+                prims.push(Intersection::Line(Line::new(top, V3d::new(x, 40.0, z))));
+                let off = V3d::new(x + 1.0, 60.0, z + 0.5);
+                prims.push(Intersection::Line(Line::new(top, off - V3d::Y * 20.0)));
+            }
+        }
+        for _ in 0..300 {
+            prims.push(Intersection::Sphere(Sphere {
+                center: rng.v(100.0),
+                radius: rng.unit() * 10.0,
+            }));
+            let lo = rng.v(100.0);
+            prims.push(Intersection::Box(BBox {
+                inf: lo,
+                sup: lo + rng.v(15.0),
+            }));
+        }
+        let (mut hits, mut ties) = (0, 0);
+        for p in &prims {
+            let a = all(&fast, p);
+            let b = all(&slow, p);
+            assert_eq!(a, b, "{p:?}");
+            hits += a.len();
+            let mut ds: Vec<u32> = a.iter().map(|r| r.2).collect();
+            ds.sort_unstable();
+            ties += ds.windows(2).filter(|w| w[0] == w[1]).count();
+            if let Intersection::Line(l) = p {
+                let f = fast.first_hit(l).unwrap();
+                let s = slow.first_hit(l).unwrap();
+                let key = |x: Option<(SectorId, CollisionTriangle, f32)>| {
+                    x.map(|(s, ct, d)| (s.index(), ct.index, d.to_bits()))
+                };
+                assert_eq!(key(f), key(s), "{l:?}");
+            }
+            // Break after the third hit: the same prefix.
+            if a.len() > 3 {
+                let mut got = Vec::new();
+                fast.for_all_intersections(p, |s, ct, d| {
+                    rec(s, ct, d, &mut got);
+                    if got.len() == 3 {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+                .unwrap();
+                assert_eq!(got[..], a[..3]);
+            }
+        }
+        assert!(hits > 5000, "{hits} hits");
+        assert!(ties > 100, "{ties} equal distances");
+    }
 }

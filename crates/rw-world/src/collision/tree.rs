@@ -317,6 +317,39 @@ impl<T: Copy> Stack<T> {
     }
 }
 
+/// The entry parameter of the line `start + t·delta`, `t ∈ [a0, a1]`, into `b` grown by
+/// `pad` (`inv = 1/delta`), or `None` when it misses: the child test of the tight-box line
+/// walk ([`CollTree::for_leaves_on_line_bounded`]), shared with the accelerated query so
+/// that both order children identically. An axis with delta 0 is a containment test.
+#[inline]
+pub(crate) fn line_enter(
+    b: &BBox,
+    start: V3d,
+    delta: V3d,
+    inv: V3d,
+    pad: f32,
+    a0: f32,
+    a1: f32,
+) -> Option<f32> {
+    let lo = (b.inf - V3d::splat(pad) - start) * inv;
+    let hi = (b.sup + V3d::splat(pad) - start) * inv;
+    let tmin = lo.min(hi);
+    let tmax = lo.max(hi);
+    let mut e = a0;
+    let mut x = a1;
+    for k in 0..3 {
+        if delta[k] == 0.0 {
+            if start[k] < b.inf[k] - pad || start[k] > b.sup[k] + pad {
+                return None;
+            }
+        } else {
+            e = e.max(tmin[k]);
+            x = x.min(tmax[k]);
+        }
+    }
+    (e <= x).then_some(e)
+}
+
 /// Per-triangle build input.
 struct Item {
     lo: V3d,
@@ -561,27 +594,7 @@ impl CollTree {
             return true;
         };
         let inv = V3d::ONE / delta;
-        // Slab test with precomputed reciprocals; NaN-free because the line was validated
-        // and an axis with delta 0 gives ±inf, handled by min/max.
-        let enter = |b: &BBox, a0: f32, a1: f32| -> Option<f32> {
-            let lo = (b.inf - V3d::splat(pad) - start) * inv;
-            let hi = (b.sup + V3d::splat(pad) - start) * inv;
-            let tmin = lo.min(hi);
-            let tmax = lo.max(hi);
-            let mut e = a0;
-            let mut x = a1;
-            for k in 0..3 {
-                if delta[k] == 0.0 {
-                    if start[k] < b.inf[k] - pad || start[k] > b.sup[k] + pad {
-                        return None;
-                    }
-                } else {
-                    e = e.max(tmin[k]);
-                    x = x.min(tmax[k]);
-                }
-            }
-            (e <= x).then_some(e)
-        };
+        let enter = |b: &BBox, a0: f32, a1: f32| line_enter(b, start, delta, inv, pad, a0, a1);
         let mut stack: Stack<(Node, f32)> = Stack::new();
         stack.push((self.root(), t0));
         while let Some((n, te)) = stack.pop() {

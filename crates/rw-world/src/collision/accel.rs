@@ -1,0 +1,541 @@
+//! An in-memory acceleration structure for `RpCollisionWorldForAllIntersections` on a
+//! prepared [`super::CollisionWorld`] (not streamed; RenderWare has no equivalent).
+//!
+//! Per world sector with a collision tree, a binary bounding-volume hierarchy built with
+//! binned SAH over the sector's tree entries: 32-byte nodes with tight boxes, the triangles
+//! copied into leaf order with their edges precomputed. It finds the hits; the RenderWare
+//! callback order is then restored exactly by sorting the hits on a key that replays the
+//! [`CollTree`] walk the plain query would make:
+//!
+//! * lines: at each split of the entry's path the child the line enters first (the tight
+//!   [`SplitBounds`] boxes, [`line_enter`], ties to the left child) — the order of
+//!   [`CollTree::for_leaves_on_line_bounded`];
+//! * spheres and boxes: left child first — the order of
+//!   [`CollTree::for_leaves_in_bbox_bounded`];
+//!
+//! and, inside a leaf, ascending tree entry. Distances come from the same triangle tests
+//! on the same vertices, so they are bit-identical.
+
+use rw_core::types::{BBox, V3d};
+use rw_core::world_walk::bbox_overlap;
+
+use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
+use crate::intersection::line_triangle_edges;
+
+/// Most triangles in one leaf.
+const LEAF_MAX: usize = 4;
+/// SAH bins.
+const BINS: usize = 12;
+/// Depth from which nodes split in halves (see [`build_node`]).
+const SAH_DEPTH: usize = 40;
+
+/// One node: its box and either two children at `first`, `first + 1` (`count == 0`) or
+/// `count` triangles from slot `first`.
+#[derive(Debug, Clone, Copy)]
+struct BNode {
+    lo: V3d,
+    first: u32,
+    hi: V3d,
+    count: u32,
+}
+
+/// The acceleration structure of one sector (see the module documentation).
+#[derive(Debug, Clone)]
+pub(crate) struct Accel {
+    nodes: Vec<BNode>,
+    /// Per slot: `[v0, v1 − v0, v2 − v0]`.
+    edges: Vec<[V3d; 3]>,
+    /// Per slot: `[v0, v1, v2]` as stored.
+    verts: Vec<[V3d; 3]>,
+    /// Per slot: the original triangle index.
+    index: Vec<u32>,
+    /// Per slot: the tree entry.
+    entry: Vec<u16>,
+    /// Per slot: the leaf path in the tree (bit `31 − k` set: right child at depth `k`).
+    path: Vec<u32>,
+    /// Per slot: the depth of the leaf.
+    depth: Vec<u8>,
+}
+
+/// A triangle hit in one sector: (order key, slot, distance).
+pub(crate) type Hit = (u64, u32, f32);
+
+struct Item {
+    lo: V3d,
+    hi: V3d,
+    c: V3d,
+    slot: u32,
+}
+
+fn grow(lo: &mut V3d, hi: &mut V3d, a: V3d, b: V3d) {
+    *lo = lo.min(a);
+    *hi = hi.max(b);
+}
+
+fn area(lo: V3d, hi: V3d) -> f32 {
+    let d = (hi - lo).max(V3d::ZERO);
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
+impl Accel {
+    /// Builds the structure for a sector's validated `tree` over its triangles. `None` when
+    /// the tree does not validate (the plain walk is used then).
+    pub(crate) fn build(tree: &CollTree, verts: &[V3d], tris: &[[u16; 3]]) -> Option<Accel> {
+        tree.validate().ok()?;
+        let n = usize::from(tree.num_entries);
+        // Leaf path of every entry.
+        let mut path = vec![(0u32, 0u8); n];
+        if !tree.splits.is_empty() {
+            let mut stack = vec![(0u16, 0u32, 0u8)];
+            while let Some((s, bits, d)) = stack.pop() {
+                let sp = tree.splits.get(usize::from(s))?;
+                for (right, c) in [(false, &sp.left), (true, &sp.right)] {
+                    let b = if right {
+                        bits | (1u32 << (31 - u32::from(d)))
+                    } else {
+                        bits
+                    };
+                    if c.contents == CONTENTS_SPLIT {
+                        stack.push((c.index, b, d + 1));
+                    } else {
+                        let a = usize::from(c.index);
+                        for p in path.get_mut(a..a + usize::from(c.contents))? {
+                            *p = (b, d + 1);
+                        }
+                    }
+                }
+            }
+        }
+        let mut a = Accel {
+            nodes: Vec::new(),
+            edges: Vec::new(),
+            verts: Vec::new(),
+            index: Vec::new(),
+            entry: Vec::new(),
+            path: Vec::new(),
+            depth: Vec::new(),
+        };
+        let mut items = Vec::with_capacity(n);
+        for (e, &(bits, d)) in path.iter().enumerate() {
+            let i = tree.entry(e);
+            let Some(t) = tris.get(i) else { continue };
+            let (Some(&v0), Some(&v1), Some(&v2)) = (
+                verts.get(usize::from(t[0])),
+                verts.get(usize::from(t[1])),
+                verts.get(usize::from(t[2])),
+            ) else {
+                continue;
+            };
+            let lo = v0.min(v1).min(v2);
+            let hi = v0.max(v1).max(v2);
+            items.push(Item {
+                lo,
+                hi,
+                c: (lo + hi) * 0.5,
+                slot: a.index.len() as u32,
+            });
+            a.edges.push([v0, v1 - v0, v2 - v0]);
+            a.verts.push([v0, v1, v2]);
+            a.index.push(i as u32);
+            a.entry.push(e as u16);
+            a.path.push(bits);
+            a.depth.push(d);
+        }
+        if items.is_empty() {
+            return None;
+        }
+        a.nodes.push(BNode {
+            lo: V3d::ZERO,
+            first: 0,
+            hi: V3d::ZERO,
+            count: 0,
+        });
+        let mut order = Vec::with_capacity(items.len());
+        build_node(&mut items, 0, 0, &mut a.nodes, &mut order);
+        // Slots into leaf order.
+        a.edges = permute(&a.edges, &order);
+        a.verts = permute(&a.verts, &order);
+        a.index = permute(&a.index, &order);
+        a.entry = permute(&a.entry, &order);
+        a.path = permute(&a.path, &order);
+        a.depth = permute(&a.depth, &order);
+        Some(a)
+    }
+
+    /// The original triangle index and vertices of `slot`.
+    #[inline]
+    pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
+        let s = slot as usize;
+        (self.index[s] as usize, self.verts[s])
+    }
+
+    /// The sphere/box order key of `slot`: left child first, then ascending entry.
+    #[inline]
+    fn bbox_key(&self, slot: usize) -> u64 {
+        (u64::from(self.path[slot]) << 32) | u64::from(self.entry[slot])
+    }
+
+    /// The line order key of `slot` (see the module documentation): `t0` is the line's
+    /// entry into the tree's box, `inv = 1/delta`.
+    #[allow(clippy::too_many_arguments)]
+    fn line_key(
+        &self,
+        tree: &CollTree,
+        bounds: &SplitBounds,
+        slot: usize,
+        ray: &Ray,
+        t0: f32,
+        t1: f32,
+    ) -> u64 {
+        let bits = self.path[slot];
+        let mut key = 0u32;
+        let mut s = 0usize;
+        for k in 0..u32::from(self.depth[slot]) {
+            let (Some(sp), Some(bb)) = (tree.splits.get(s), bounds.get(s)) else {
+                break;
+            };
+            let right = bits & (1u32 << (31 - k)) != 0;
+            let l = line_enter(&bb[0], ray.start, ray.delta, ray.inv, ray.pad, t0, t1);
+            let r = line_enter(&bb[1], ray.start, ray.delta, ray.inv, ray.pad, t0, t1);
+            let first = match (l, r) {
+                (Some(a), Some(b)) => {
+                    if right {
+                        b < a
+                    } else {
+                        a <= b
+                    }
+                }
+                _ => true,
+            };
+            if !first {
+                key |= 1u32 << (31 - k);
+            }
+            let c = if right { &sp.right } else { &sp.left };
+            s = usize::from(c.index);
+        }
+        (u64::from(key) << 32) | u64::from(self.entry[slot])
+    }
+
+    /// Every slot whose triangle `test` accepts among the leaves whose boxes overlap `b`,
+    /// into `out` in RenderWare order (left child first, ascending entry).
+    pub(crate) fn bbox_hits(
+        &self,
+        b: &BBox,
+        mut test: impl FnMut(&[V3d; 3]) -> Option<f32>,
+        out: &mut Vec<Hit>,
+    ) {
+        out.clear();
+        let mut stack = [0u32; 64];
+        let mut sp = 1usize;
+        let root = &self.nodes[0];
+        if !overlap(root, b) {
+            return;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let n = &self.nodes[stack[sp] as usize];
+            if n.count > 0 {
+                for s in n.first..n.first + n.count {
+                    if let Some(d) = test(&self.verts[s as usize]) {
+                        out.push((self.bbox_key(s as usize), s, d));
+                    }
+                }
+                continue;
+            }
+            for c in [n.first, n.first + 1] {
+                if overlap(&self.nodes[c as usize], b) && sp < stack.len() {
+                    stack[sp] = c;
+                    sp += 1;
+                }
+            }
+        }
+        out.sort_unstable_by_key(|h| h.0);
+    }
+
+    /// Every slot hit by the line, into `out` in RenderWare order (the tight-box walk of
+    /// the sector's `tree`). `t0` is the line's entry into the tree's box.
+    pub(crate) fn line_hits(
+        &self,
+        tree: &CollTree,
+        bounds: &SplitBounds,
+        ray: &Ray,
+        t0: f32,
+        t1: f32,
+        out: &mut Vec<Hit>,
+    ) {
+        out.clear();
+        let mut stack = [0u32; 64];
+        let mut sp = 0usize;
+        if ray.slab(&self.nodes[0], t0, t1).is_some() {
+            stack[0] = 0;
+            sp = 1;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let n = &self.nodes[stack[sp] as usize];
+            if n.count > 0 {
+                for s in n.first..n.first + n.count {
+                    let [v0, e1, e2] = self.edges[s as usize];
+                    if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
+                        out.push((0, s, d));
+                    }
+                }
+                continue;
+            }
+            for c in [n.first, n.first + 1] {
+                if ray.slab(&self.nodes[c as usize], t0, t1).is_some() && sp < stack.len() {
+                    stack[sp] = c;
+                    sp += 1;
+                }
+            }
+        }
+        if out.len() > 1 {
+            for h in out.iter_mut() {
+                h.0 = self.line_key(tree, bounds, h.1 as usize, ray, t0, t1);
+            }
+            out.sort_unstable_by_key(|h| h.0);
+        }
+    }
+
+    /// The first hit of the line in RenderWare order among the nearest ones with distance
+    /// `≤ *far` (the far-clipped walk): lowers `*far` to its distance. `t0` is the line's
+    /// entry into the tree's box; `t_max` the unclipped end used by the walk's child order.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn line_first(
+        &self,
+        tree: &CollTree,
+        bounds: &SplitBounds,
+        ray: &Ray,
+        t0: f32,
+        t_max: f32,
+        far: &mut f32,
+    ) -> Option<(u32, f32)> {
+        let mut best: Option<(u32, f32)> = None;
+        let mut stack = [(0u32, 0f32); 64];
+        let mut sp = 0usize;
+        if let Some(te) = ray.slab(&self.nodes[0], t0, *far) {
+            stack[0] = (0, te);
+            sp = 1;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let (ni, te) = stack[sp];
+            if te > *far {
+                continue;
+            }
+            let n = &self.nodes[ni as usize];
+            if n.count > 0 {
+                for s in n.first..n.first + n.count {
+                    let [v0, e1, e2] = self.edges[s as usize];
+                    let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) else {
+                        continue;
+                    };
+                    if d > *far {
+                        continue;
+                    }
+                    match best {
+                        Some((b, bd)) if d == bd => {
+                            let kb = self.line_key(tree, bounds, b as usize, ray, t0, t_max);
+                            let ks = self.line_key(tree, bounds, s as usize, ray, t0, t_max);
+                            if ks < kb {
+                                best = Some((s, d));
+                            }
+                        }
+                        _ => best = Some((s, d)),
+                    }
+                    *far = d;
+                }
+                continue;
+            }
+            let (a, b) = (n.first, n.first + 1);
+            let ta = ray.slab(&self.nodes[a as usize], t0, *far);
+            let tb = ray.slab(&self.nodes[b as usize], t0, *far);
+            let mut push = |c: u32, t: f32| {
+                if sp < stack.len() {
+                    stack[sp] = (c, t);
+                    sp += 1;
+                }
+            };
+            match (ta, tb) {
+                (Some(x), Some(y)) => {
+                    if x <= y {
+                        push(b, y);
+                        push(a, x);
+                    } else {
+                        push(a, x);
+                        push(b, y);
+                    }
+                }
+                (Some(x), None) => push(a, x),
+                (None, Some(y)) => push(b, y),
+                (None, None) => {}
+            }
+        }
+        best
+    }
+}
+
+/// `v` in the slot order `order`.
+fn permute<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
+    order.iter().map(|&s| v[s as usize]).collect()
+}
+
+#[inline]
+fn overlap(n: &BNode, b: &BBox) -> bool {
+    bbox_overlap(
+        &BBox {
+            sup: n.hi,
+            inf: n.lo,
+        },
+        b,
+    )
+}
+
+/// A line prepared for the slab test: `start + t·delta`, `inv = 1/delta`, boxes grown by
+/// `pad`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ray {
+    pub(crate) start: V3d,
+    pub(crate) delta: V3d,
+    pub(crate) inv: V3d,
+    pub(crate) pad: f32,
+    /// `start + pad`, `start − pad` (the grown box's low and high planes relative to it).
+    lo_org: V3d,
+    hi_org: V3d,
+    zero: [bool; 3],
+}
+
+impl Ray {
+    pub(crate) fn new(start: V3d, delta: V3d, pad: f32) -> Ray {
+        Ray {
+            start,
+            delta,
+            inv: V3d::ONE / delta,
+            pad,
+            lo_org: start + V3d::splat(pad),
+            hi_org: start - V3d::splat(pad),
+            zero: [delta.x == 0.0, delta.y == 0.0, delta.z == 0.0],
+        }
+    }
+
+    /// Entry parameter into the node's box (grown by `pad`) within `[t0, t1]`.
+    #[inline]
+    fn slab(&self, n: &BNode, t0: f32, t1: f32) -> Option<f32> {
+        let a = (n.lo - self.lo_org) * self.inv;
+        let b = (n.hi - self.hi_org) * self.inv;
+        let mut e = t0;
+        let mut x = t1;
+        for k in 0..3 {
+            if self.zero[k] {
+                if n.lo[k] - self.pad > self.start[k] || n.hi[k] + self.pad < self.start[k] {
+                    return None;
+                }
+            } else {
+                e = e.max(a[k].min(b[k]));
+                x = x.min(a[k].max(b[k]));
+            }
+        }
+        (e <= x).then_some(e)
+    }
+}
+
+/// Builds node `me` over `items` (binned SAH on centroids, leaves of at most
+/// [`LEAF_MAX`]; below [`SAH_DEPTH`] halves by count, so that no path is longer than
+/// `SAH_DEPTH + 16` and the fixed traversal stacks suffice); appends the items' slots to `order` in leaf order.
+fn build_node(
+    items: &mut [Item],
+    me: usize,
+    depth: usize,
+    nodes: &mut Vec<BNode>,
+    order: &mut Vec<u32>,
+) {
+    let (mut lo, mut hi) = (V3d::splat(f32::INFINITY), V3d::splat(f32::NEG_INFINITY));
+    let (mut clo, mut chi) = (lo, hi);
+    for it in items.iter() {
+        grow(&mut lo, &mut hi, it.lo, it.hi);
+        grow(&mut clo, &mut chi, it.c, it.c);
+    }
+    let n = items.len();
+    if n <= LEAF_MAX {
+        nodes[me] = BNode {
+            lo,
+            first: order.len() as u32,
+            hi,
+            count: n as u32,
+        };
+        order.extend(items.iter().map(|i| i.slot));
+        return;
+    }
+    let ext = chi - clo;
+    // Best split over the three axes.
+    let mut best: Option<(f32, usize, usize)> = None;
+    for axis in 0..3 {
+        if depth >= SAH_DEPTH || ext[axis] <= 0.0 || !ext[axis].is_finite() {
+            continue;
+        }
+        let scale = BINS as f32 / ext[axis];
+        let bin = |c: V3d| (((c[axis] - clo[axis]) * scale) as usize).min(BINS - 1);
+        let mut cnt = [0usize; BINS];
+        let mut blo = [V3d::splat(f32::INFINITY); BINS];
+        let mut bhi = [V3d::splat(f32::NEG_INFINITY); BINS];
+        for it in items.iter() {
+            let k = bin(it.c);
+            cnt[k] += 1;
+            grow(&mut blo[k], &mut bhi[k], it.lo, it.hi);
+        }
+        let mut right_cost = [0f32; BINS];
+        let (mut rl, mut rh, mut rc) =
+            (V3d::splat(f32::INFINITY), V3d::splat(f32::NEG_INFINITY), 0);
+        for k in (1..BINS).rev() {
+            grow(&mut rl, &mut rh, blo[k], bhi[k]);
+            rc += cnt[k];
+            right_cost[k] = area(rl, rh) * rc as f32;
+        }
+        let (mut ll, mut lh, mut lc) =
+            (V3d::splat(f32::INFINITY), V3d::splat(f32::NEG_INFINITY), 0);
+        for k in 0..BINS - 1 {
+            grow(&mut ll, &mut lh, blo[k], bhi[k]);
+            lc += cnt[k];
+            if lc == 0 || lc == n {
+                continue;
+            }
+            let cost = area(ll, lh) * lc as f32 + right_cost[k + 1];
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, axis, k + 1));
+            }
+        }
+    }
+    let mid = match best {
+        Some((_, axis, split)) => {
+            let scale = BINS as f32 / ext[axis];
+            let bin = |c: V3d| (((c[axis] - clo[axis]) * scale) as usize).min(BINS - 1);
+            let mut i = 0;
+            for j in 0..n {
+                if bin(items[j].c) < split {
+                    items.swap(i, j);
+                    i += 1;
+                }
+            }
+            i
+        }
+        None => n / 2,
+    };
+    let first = nodes.len();
+    let blank = BNode {
+        lo: V3d::ZERO,
+        first: 0,
+        hi: V3d::ZERO,
+        count: 0,
+    };
+    nodes.push(blank);
+    nodes.push(blank);
+    nodes[me] = BNode {
+        lo,
+        first: first as u32,
+        hi,
+        count: 0,
+    };
+    let (l, r) = items.split_at_mut(mid);
+    build_node(l, first, depth + 1, nodes, order);
+    build_node(r, first + 1, depth + 1, nodes, order);
+}
