@@ -16,6 +16,7 @@
 //! and, inside a leaf, ascending tree entry. Distances come from the same triangle tests
 //! on the same vertices, so they are bit-identical.
 
+use glam::Vec3A;
 use rw_core::types::{BBox, V3d};
 use rw_core::world_walk::bbox_overlap;
 
@@ -39,10 +40,19 @@ struct BNode {
     count: u32,
 }
 
+/// A node's box for the SIMD slab test (the nodes' boxes again, 32 bytes each).
+#[derive(Debug, Clone, Copy)]
+struct WBox {
+    lo: Vec3A,
+    hi: Vec3A,
+}
+
 /// The acceleration structure of one sector (see the module documentation).
 #[derive(Debug, Clone)]
 pub(crate) struct Accel {
     nodes: Vec<BNode>,
+    /// `nodes[i]`'s box, for lines.
+    boxes: Vec<WBox>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
     /// Per slot: `[v0, v1, v2]` as stored.
@@ -57,8 +67,8 @@ pub(crate) struct Accel {
     depth: Vec<u8>,
 }
 
-/// A triangle hit in one sector: (order key, slot, distance).
-pub(crate) type Hit = (u64, u32, f32);
+/// A triangle hit in one sector: (order key, slot, unit normal, distance).
+pub(crate) type Hit = (u64, u32, V3d, f32);
 
 struct Item {
     lo: V3d,
@@ -108,6 +118,7 @@ impl Accel {
         }
         let mut a = Accel {
             nodes: Vec::new(),
+            boxes: Vec::new(),
             edges: Vec::new(),
             verts: Vec::new(),
             index: Vec::new(),
@@ -153,6 +164,14 @@ impl Accel {
         let mut order = Vec::with_capacity(items.len());
         build_node(&mut items, 0, 0, &mut a.nodes, &mut order);
         // Slots into leaf order.
+        a.boxes = a
+            .nodes
+            .iter()
+            .map(|n| WBox {
+                lo: n.lo.into(),
+                hi: n.hi.into(),
+            })
+            .collect();
         a.edges = permute(&a.edges, &order);
         a.verts = permute(&a.verts, &order);
         a.index = permute(&a.index, &order);
@@ -221,7 +240,7 @@ impl Accel {
     pub(crate) fn bbox_hits(
         &self,
         b: &BBox,
-        mut test: impl FnMut(&[V3d; 3]) -> Option<f32>,
+        mut test: impl FnMut(&[V3d; 3]) -> Option<(V3d, f32)>,
         out: &mut Vec<Hit>,
     ) {
         out.clear();
@@ -236,8 +255,8 @@ impl Accel {
             let n = &self.nodes[stack[sp] as usize];
             if n.count > 0 {
                 for s in n.first..n.first + n.count {
-                    if let Some(d) = test(&self.verts[s as usize]) {
-                        out.push((self.bbox_key(s as usize), s, d));
+                    if let Some((nrm, d)) = test(&self.verts[s as usize]) {
+                        out.push((self.bbox_key(s as usize), s, nrm, d));
                     }
                 }
                 continue;
@@ -266,7 +285,7 @@ impl Accel {
         out.clear();
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
-        if ray.slab(&self.nodes[0], t0, t1).is_some() {
+        if ray.slab(&self.boxes[0], t0, t1).is_some() {
             stack[0] = 0;
             sp = 1;
         }
@@ -277,13 +296,13 @@ impl Accel {
                 for s in n.first..n.first + n.count {
                     let [v0, e1, e2] = self.edges[s as usize];
                     if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
-                        out.push((0, s, d));
+                        out.push((0, s, V3d::ZERO, d));
                     }
                 }
                 continue;
             }
             for c in [n.first, n.first + 1] {
-                if ray.slab(&self.nodes[c as usize], t0, t1).is_some() && sp < stack.len() {
+                if ray.slab(&self.boxes[c as usize], t0, t1).is_some() && sp < stack.len() {
                     stack[sp] = c;
                     sp += 1;
                 }
@@ -313,7 +332,7 @@ impl Accel {
         let mut best: Option<(u32, f32)> = None;
         let mut stack = [(0u32, 0f32); 64];
         let mut sp = 0usize;
-        if let Some(te) = ray.slab(&self.nodes[0], t0, *far) {
+        if let Some(te) = ray.slab(&self.boxes[0], t0, *far) {
             stack[0] = (0, te);
             sp = 1;
         }
@@ -348,8 +367,8 @@ impl Accel {
                 continue;
             }
             let (a, b) = (n.first, n.first + 1);
-            let ta = ray.slab(&self.nodes[a as usize], t0, *far);
-            let tb = ray.slab(&self.nodes[b as usize], t0, *far);
+            let ta = ray.slab(&self.boxes[a as usize], t0, *far);
+            let tb = ray.slab(&self.boxes[b as usize], t0, *far);
             let mut push = |c: u32, t: f32| {
                 if sp < stack.len() {
                     stack[sp] = (c, t);
@@ -391,50 +410,45 @@ fn overlap(n: &BNode, b: &BBox) -> bool {
     )
 }
 
-/// A line prepared for the slab test: `start + t·delta`, `inv = 1/delta`, boxes grown by
-/// `pad`.
+/// A line prepared for the slab test: `start + t·delta`, boxes grown by `pad`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Ray {
     pub(crate) start: V3d,
     pub(crate) delta: V3d,
+    /// `1/delta` (what [`line_enter`] takes).
     pub(crate) inv: V3d,
     pub(crate) pad: f32,
-    /// `start + pad`, `start − pad` (the grown box's low and high planes relative to it).
-    lo_org: V3d,
-    hi_org: V3d,
-    zero: [bool; 3],
+    /// `1/delta` with ±∞ on axes where delta is 0.
+    winv: Vec3A,
+    /// `start + pad`, `start − pad`: the grown box's low and high planes relative to it.
+    lo_org: Vec3A,
+    hi_org: Vec3A,
 }
 
 impl Ray {
     pub(crate) fn new(start: V3d, delta: V3d, pad: f32) -> Ray {
+        let inv = V3d::ONE / delta;
         Ray {
             start,
             delta,
-            inv: V3d::ONE / delta,
+            inv,
             pad,
-            lo_org: start + V3d::splat(pad),
-            hi_org: start - V3d::splat(pad),
-            zero: [delta.x == 0.0, delta.y == 0.0, delta.z == 0.0],
+            winv: inv.into(),
+            lo_org: (start + V3d::splat(pad)).into(),
+            hi_org: (start - V3d::splat(pad)).into(),
         }
     }
 
-    /// Entry parameter into the node's box (grown by `pad`) within `[t0, t1]`.
+    /// Entry parameter into the box (grown by `pad`) within `[t0, t1]`. An axis with
+    /// delta 0 gives ±∞ (inside: no constraint; outside: a miss); a start exactly on a
+    /// grown plane of such an axis may count as a miss, which loses no hit because the
+    /// padding exceeds the triangle test's tolerance.
     #[inline]
-    fn slab(&self, n: &BNode, t0: f32, t1: f32) -> Option<f32> {
-        let a = (n.lo - self.lo_org) * self.inv;
-        let b = (n.hi - self.hi_org) * self.inv;
-        let mut e = t0;
-        let mut x = t1;
-        for k in 0..3 {
-            if self.zero[k] {
-                if n.lo[k] - self.pad > self.start[k] || n.hi[k] + self.pad < self.start[k] {
-                    return None;
-                }
-            } else {
-                e = e.max(a[k].min(b[k]));
-                x = x.min(a[k].max(b[k]));
-            }
-        }
+    fn slab(&self, b: &WBox, t0: f32, t1: f32) -> Option<f32> {
+        let a = (b.lo - self.lo_org) * self.winv;
+        let c = (b.hi - self.hi_org) * self.winv;
+        let e = a.min(c).max_element().max(t0);
+        let x = a.max(c).min_element().min(t1);
         (e <= x).then_some(e)
     }
 }

@@ -272,17 +272,20 @@ fn report<F>(id: SectorId, acc: &Accel, p: &Prim, hits: &[Hit], cb: &mut F) -> C
 where
     F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
 {
-    for &(_, slot, _) in hits {
+    for &(_, slot, normal, d) in hits {
         let (index, v) = acc.triangle(slot);
-        if let Some((normal, d)) = test_triangle(p, &v) {
-            let ct = CollisionTriangle {
-                normal,
-                point: v[0],
-                index,
-                vertices: v,
-            };
-            cb(id, &ct, d)?;
-        }
+        // Sphere and box hits carry the normal of their test; line hits compute it here.
+        let normal = match p {
+            Prim::Line { .. } => unit_normal(&v),
+            _ => normal,
+        };
+        let ct = CollisionTriangle {
+            normal,
+            point: v[0],
+            index,
+            vertices: v,
+        };
+        cb(id, &ct, d)?;
     }
     ControlFlow::Continue(())
 }
@@ -376,7 +379,7 @@ impl<'w> CollisionWorld<'w> {
                             if let Some((slot, d)) =
                                 acc.line_first(tree, bounds, &ray, t0, T_MAX, &mut far)
                             {
-                                let h = [(0, slot, d)];
+                                let h = [(0, slot, V3d::ZERO, d)];
                                 let _ = report(ls.sector, acc, p, &h, cb);
                             }
                             it.set_far_clip(far);
@@ -412,7 +415,7 @@ impl<'w> CollisionWorld<'w> {
                         if !bbox_overlap(&tree.bbox, &cube) {
                             continue;
                         }
-                        acc.bbox_hits(&cube, |v| test_triangle(p, v).map(|x| x.1), &mut hits);
+                        acc.bbox_hits(&cube, |v| test_triangle(p, v), &mut hits);
                         if report(id, acc, p, &hits, cb).is_break() {
                             return;
                         }
