@@ -16,9 +16,8 @@
 //! and, inside a leaf, ascending tree entry. Distances come from the same triangle tests
 //! on the same vertices, so they are bit-identical.
 
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
 use rw_core::types::{BBox, V3d};
-use rw_core::world_walk::bbox_overlap;
 
 use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
 use crate::intersection::line_triangle_edges;
@@ -40,19 +39,38 @@ struct BNode {
     count: u32,
 }
 
-/// A node's box for the SIMD slab test (the nodes' boxes again, 32 bytes each).
+/// A node as queried: 32 bytes, 32-aligned, the box in the xyz lanes; `lo.w` holds `first`
+/// and `hi.w` `count` as (exact, < 2^24) floats so that one load brings both.
 #[derive(Debug, Clone, Copy)]
-struct WBox {
-    lo: Vec3A,
-    hi: Vec3A,
+#[repr(C, align(32))]
+struct WNode {
+    lo: Vec4,
+    hi: Vec4,
+}
+
+impl WNode {
+    #[inline]
+    fn first(&self) -> u32 {
+        self.lo.w as u32
+    }
+    #[inline]
+    fn count(&self) -> u32 {
+        self.hi.w as u32
+    }
+    #[inline]
+    fn lo(&self) -> Vec3A {
+        Vec3A::from_vec4(self.lo)
+    }
+    #[inline]
+    fn hi(&self) -> Vec3A {
+        Vec3A::from_vec4(self.hi)
+    }
 }
 
 /// The acceleration structure of one sector (see the module documentation).
 #[derive(Debug, Clone)]
 pub(crate) struct Accel {
-    nodes: Vec<BNode>,
-    /// `nodes[i]`'s box, for lines.
-    boxes: Vec<WBox>,
+    nodes: Vec<WNode>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
     /// Per slot: `[v0, v1, v2]` as stored.
@@ -118,7 +136,6 @@ impl Accel {
         }
         let mut a = Accel {
             nodes: Vec::new(),
-            boxes: Vec::new(),
             edges: Vec::new(),
             verts: Vec::new(),
             index: Vec::new(),
@@ -155,23 +172,22 @@ impl Accel {
         if items.is_empty() {
             return None;
         }
-        a.nodes.push(BNode {
+        let mut nodes = vec![BNode {
             lo: V3d::ZERO,
             first: 0,
             hi: V3d::ZERO,
             count: 0,
-        });
+        }];
         let mut order = Vec::with_capacity(items.len());
-        build_node(&mut items, 0, 0, &mut a.nodes, &mut order);
-        // Slots into leaf order.
-        a.boxes = a
-            .nodes
+        build_node(&mut items, 0, 0, &mut nodes, &mut order);
+        a.nodes = nodes
             .iter()
-            .map(|n| WBox {
-                lo: n.lo.into(),
-                hi: n.hi.into(),
+            .map(|n| WNode {
+                lo: n.lo.extend(n.first as f32),
+                hi: n.hi.extend(n.count as f32),
             })
             .collect();
+        // Slots into leaf order.
         a.edges = permute(&a.edges, &order);
         a.verts = permute(&a.verts, &order);
         a.index = permute(&a.index, &order);
@@ -246,23 +262,23 @@ impl Accel {
         out.clear();
         let mut stack = [0u32; 64];
         let mut sp = 1usize;
-        let root = &self.nodes[0];
-        if !overlap(root, b) {
+        let (inf, sup) = (Vec3A::from(b.inf), Vec3A::from(b.sup));
+        if !overlap(&self.nodes[0], inf, sup) {
             return;
         }
         while sp > 0 {
             sp -= 1;
             let n = &self.nodes[stack[sp] as usize];
-            if n.count > 0 {
-                for s in n.first..n.first + n.count {
+            if n.count() > 0 {
+                for s in n.first()..n.first() + n.count() {
                     if let Some((nrm, d)) = test(&self.verts[s as usize]) {
                         out.push((self.bbox_key(s as usize), s, nrm, d));
                     }
                 }
                 continue;
             }
-            for c in [n.first, n.first + 1] {
-                if overlap(&self.nodes[c as usize], b) && sp < stack.len() {
+            for c in [n.first(), n.first() + 1] {
+                if overlap(&self.nodes[c as usize], inf, sup) && sp < stack.len() {
                     stack[sp] = c;
                     sp += 1;
                 }
@@ -285,15 +301,15 @@ impl Accel {
         out.clear();
         let mut stack = [0u32; 64];
         let mut sp = 0usize;
-        if ray.slab(&self.boxes[0], t0, t1).is_some() {
+        if ray.slab(&self.nodes[0], t0, t1).is_some() {
             stack[0] = 0;
             sp = 1;
         }
         while sp > 0 {
             sp -= 1;
             let n = &self.nodes[stack[sp] as usize];
-            if n.count > 0 {
-                for s in n.first..n.first + n.count {
+            if n.count() > 0 {
+                for s in n.first()..n.first() + n.count() {
                     let [v0, e1, e2] = self.edges[s as usize];
                     if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
                         out.push((0, s, V3d::ZERO, d));
@@ -301,8 +317,8 @@ impl Accel {
                 }
                 continue;
             }
-            for c in [n.first, n.first + 1] {
-                if ray.slab(&self.boxes[c as usize], t0, t1).is_some() && sp < stack.len() {
+            for c in [n.first(), n.first() + 1] {
+                if ray.slab(&self.nodes[c as usize], t0, t1).is_some() && sp < stack.len() {
                     stack[sp] = c;
                     sp += 1;
                 }
@@ -332,7 +348,7 @@ impl Accel {
         let mut best: Option<(u32, f32)> = None;
         let mut stack = [(0u32, 0f32); 64];
         let mut sp = 0usize;
-        if let Some(te) = ray.slab(&self.boxes[0], t0, *far) {
+        if let Some(te) = ray.slab(&self.nodes[0], t0, *far) {
             stack[0] = (0, te);
             sp = 1;
         }
@@ -343,8 +359,8 @@ impl Accel {
                 continue;
             }
             let n = &self.nodes[ni as usize];
-            if n.count > 0 {
-                for s in n.first..n.first + n.count {
+            if n.count() > 0 {
+                for s in n.first()..n.first() + n.count() {
                     let [v0, e1, e2] = self.edges[s as usize];
                     let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) else {
                         continue;
@@ -366,9 +382,9 @@ impl Accel {
                 }
                 continue;
             }
-            let (a, b) = (n.first, n.first + 1);
-            let ta = ray.slab(&self.boxes[a as usize], t0, *far);
-            let tb = ray.slab(&self.boxes[b as usize], t0, *far);
+            let (a, b) = (n.first(), n.first() + 1);
+            let ta = ray.slab(&self.nodes[a as usize], t0, *far);
+            let tb = ray.slab(&self.nodes[b as usize], t0, *far);
             let mut push = |c: u32, t: f32| {
                 if sp < stack.len() {
                     stack[sp] = (c, t);
@@ -400,14 +416,8 @@ fn permute<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
 }
 
 #[inline]
-fn overlap(n: &BNode, b: &BBox) -> bool {
-    bbox_overlap(
-        &BBox {
-            sup: n.hi,
-            inf: n.lo,
-        },
-        b,
-    )
+fn overlap(n: &WNode, inf: Vec3A, sup: Vec3A) -> bool {
+    n.lo().cmple(sup).all() && inf.cmple(n.hi()).all()
 }
 
 /// A line prepared for the slab test: `start + t·delta`, boxes grown by `pad`.
@@ -444,9 +454,9 @@ impl Ray {
     /// grown plane of such an axis may count as a miss, which loses no hit because the
     /// padding exceeds the triangle test's tolerance.
     #[inline]
-    fn slab(&self, b: &WBox, t0: f32, t1: f32) -> Option<f32> {
-        let a = (b.lo - self.lo_org) * self.winv;
-        let c = (b.hi - self.hi_org) * self.winv;
+    fn slab(&self, n: &WNode, t0: f32, t1: f32) -> Option<f32> {
+        let a = (n.lo() - self.lo_org) * self.winv;
+        let c = (n.hi() - self.hi_org) * self.winv;
         let e = a.min(c).max_element().max(t0);
         let x = a.max(c).min_element().min(t1);
         (e <= x).then_some(e)
