@@ -23,7 +23,7 @@ use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
 use crate::intersection::line_triangle_edges;
 
 /// Most triangles in one leaf.
-const LEAF_MAX: usize = 4;
+const LEAF_MAX: usize = 8;
 /// SAH bins.
 const BINS: usize = 12;
 /// Depth from which nodes split in halves (see [`build_node`]).
