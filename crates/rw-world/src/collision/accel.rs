@@ -563,3 +563,57 @@ fn build_node(
     build_node(l, first, depth + 1, nodes, order);
     build_node(r, first + 1, depth + 1, nodes, order);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::tree::build;
+    use crate::intersection::line_triangle;
+
+    /// Hostile vertices (NaN, ±∞, huge, all centroids equal) build a structure without a
+    /// panic, and line hits are exactly the brute-force hits (R-LT-3: NaN is never a hit).
+    #[test]
+    fn hostile_vertices_build_and_match_brute_force() {
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for i in 0..200u16 {
+            let x = f32::from(i) * 0.5;
+            let bad = match i % 10 {
+                0 => V3d::splat(f32::NAN),
+                1 => V3d::new(f32::INFINITY, 0.0, 0.0),
+                2 => V3d::new(3e38, -3e38, 0.0),
+                _ => V3d::new(x, 0.0, 1.0),
+            };
+            let b = verts.len() as u16;
+            verts.extend([bad, V3d::new(x, 0.0, 0.0), V3d::new(x, 1.0, 0.0)]);
+            tris.push([b, b + 1, b + 2]);
+            // 50 copies of one triangle: identical centroids.
+            if i < 50 {
+                tris.push([0, 1, 2]);
+            }
+        }
+        let tree = build(&verts, &tris).unwrap();
+        let acc = Accel::build(&tree, &verts, &tris).unwrap();
+        let bounds = tree.split_bounds(&verts, &tris);
+        let mut total = 0;
+        for k in 0..40 {
+            let (y, z) = (k as f32 * 0.03, 0.5 - k as f32 * 0.01);
+            let x = k as f32 * 2.5;
+            let (start, delta) = (V3d::new(x, y, z), V3d::new(-60.0, 0.0, 0.0));
+            let ray = Ray::new(start, delta, 1e-3);
+            let mut out = Vec::new();
+            acc.line_hits(&tree, &bounds, &ray, -1e-5, 1.0 + 1e-5, &mut out);
+            let mut got: Vec<usize> = out.iter().map(|h| acc.triangle(h.1).0).collect();
+            got.sort_unstable();
+            let want: Vec<usize> = (0..tris.len())
+                .filter(|&i| {
+                    let t = tris[i].map(|j| verts[usize::from(j)]);
+                    line_triangle(start, delta, t[0], t[1], t[2]).is_some()
+                })
+                .collect();
+            assert_eq!(got, want, "ray at x = {x}");
+            total += got.len();
+        }
+        assert!(total > 500, "{total} hits");
+    }
+}
