@@ -8,17 +8,17 @@ mod common;
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 
-use common::Rng;
+use common::{query_in, Rng};
 use rw_core::clump::Clump;
 use rw_core::geometry::Geometry;
 use rw_core::plugin::ExtData;
-use rw_core::types::{BBox, Sphere, V3d};
+use rw_core::types::{BBox, V3d};
 use rw_core::world::World;
 use rw_core::world_walk::{SectorId, WorldWalk};
 use rw_core::{Engine, RwFile};
 use rw_world::collision::{
     self, clump_atomic_for_all_intersections, clump_world_atomics, geometry_for_all_intersections,
-    CollisionData, CollisionWorld, Intersection, Line,
+    CollisionData, CollisionWorld, Intersection,
 };
 use rw_world::intersection::{
     bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_triangle,
@@ -128,28 +128,6 @@ fn brute_world(w: &World, q: &Intersection) -> BTreeMap<(SectorId, usize), f32> 
         }
     }
     out
-}
-
-fn query_in(rng: &mut Rng, b: &BBox, k: usize) -> Intersection {
-    let e = b.sup - b.inf;
-    let p =
-        |rng: &mut Rng| b.inf - e * 0.1 + V3d::new(rng.unit(), rng.unit(), rng.unit()) * e * 1.2;
-    let size = e.max_element();
-    match k % 3 {
-        0 => Intersection::Line(Line::new(p(rng), p(rng))),
-        1 => Intersection::Sphere(Sphere {
-            center: p(rng),
-            radius: size * rng.range(0.005, 0.1),
-        }),
-        _ => {
-            let c = p(rng);
-            let h = V3d::new(rng.unit(), rng.unit(), rng.unit()) * size * 0.05;
-            Intersection::Box(BBox {
-                sup: c + h,
-                inf: c - h,
-            })
-        }
-    }
 }
 
 fn world_result(cw: &CollisionWorld<'_>, q: &Intersection) -> BTreeMap<(SectorId, usize), f32> {

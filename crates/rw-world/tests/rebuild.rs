@@ -10,10 +10,10 @@ mod common;
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 
-use common::Rng;
-use rw_core::types::{BBox, Sphere, V3d};
+use common::{query_in, Rng};
+use rw_core::types::V3d;
 use rw_core::{Engine, RwFile};
-use rw_world::collision::{self, CollisionWorld, Intersection, Line};
+use rw_world::collision::{self, CollisionWorld, Intersection};
 use rw_world::intersection::{bbox_triangle, line_triangle, sphere_triangle};
 use rw_world::worldimport::{build_world, input, BuildOptions, ImportParams, ImportWorld};
 
@@ -47,28 +47,6 @@ fn brute(imp: &ImportWorld, q: &Intersection) -> BTreeMap<u32, f32> {
     out
 }
 
-fn query(rng: &mut Rng, b: &BBox, k: usize) -> Intersection {
-    let e = b.sup - b.inf;
-    let p =
-        |rng: &mut Rng| b.inf - e * 0.1 + V3d::new(rng.unit(), rng.unit(), rng.unit()) * e * 1.2;
-    let size = e.max_element();
-    match k % 3 {
-        0 => Intersection::Line(Line::new(p(rng), p(rng))),
-        1 => Intersection::Sphere(Sphere {
-            center: p(rng),
-            radius: size * rng.range(0.005, 0.1),
-        }),
-        _ => {
-            let c = p(rng);
-            let h = V3d::new(rng.unit(), rng.unit(), rng.unit()) * size * 0.05;
-            Intersection::Box(BBox {
-                sup: c + h,
-                inf: c - h,
-            })
-        }
-    }
-}
-
 #[test]
 fn rebuilt_corpus_worlds_answer_every_query_the_same_way() {
     let Some(root) = rw_corpus::root() else {
@@ -94,7 +72,7 @@ fn rebuilt_corpus_worlds_answer_every_query_the_same_way() {
         let mut rng = Rng(0xC0FFEE);
         let mut hits = 0;
         for k in 0..900 {
-            let q = query(&mut rng, &original.bounding_box(), k);
+            let q = query_in(&mut rng, &original.bounding_box(), k);
             let want = brute(&imp, &q);
             hits += want.len();
             let mut got: BTreeMap<u32, f32> = BTreeMap::new();

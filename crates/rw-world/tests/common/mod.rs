@@ -4,8 +4,9 @@
 #![allow(dead_code)]
 
 use rw_core::geometry::{Geometry, Triangle};
-use rw_core::types::{BBox, V3d};
+use rw_core::types::{BBox, Sphere, V3d};
 use rw_core::world::World;
+use rw_world::collision::{Intersection, Line};
 use rw_world::simple_bsp::{build_world, Triangle as Tri};
 
 /// xorshift64*.
@@ -133,5 +134,30 @@ pub fn assert_close(a: f32, b: f32, what: &str) {
 pub fn assert_v3_close(a: V3d, b: V3d, what: &str) {
     for k in 0..3 {
         assert_close(a[k], b[k], what);
+    }
+}
+
+/// Query `k` of a random mix over box `b` (its extent grown by 10 % each way): k mod 3 picks
+/// a LINE between two random points, a SPHERE of radius 0.5–10 % of the largest extent, or a
+/// BOX of half-size up to 5 % of it.
+pub fn query_in(rng: &mut Rng, b: &BBox, k: usize) -> Intersection {
+    let e = b.sup - b.inf;
+    let p =
+        |rng: &mut Rng| b.inf - e * 0.1 + V3d::new(rng.unit(), rng.unit(), rng.unit()) * e * 1.2;
+    let size = e.max_element();
+    match k % 3 {
+        0 => Intersection::Line(Line::new(p(rng), p(rng))),
+        1 => Intersection::Sphere(Sphere {
+            center: p(rng),
+            radius: size * rng.range(0.005, 0.1),
+        }),
+        _ => {
+            let c = p(rng);
+            let h = V3d::new(rng.unit(), rng.unit(), rng.unit()) * size * 0.05;
+            Intersection::Box(BBox {
+                sup: c + h,
+                inf: c - h,
+            })
+        }
     }
 }
