@@ -4,7 +4,6 @@
 //! `RpDMorphAtomicGetDMorphValues`).
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -12,6 +11,8 @@ use rw_anim::dmorph::{self, DMorphAnimation};
 use rw_core::clump::Clump;
 use rw_core::{Object, RwFile};
 use serde_json::{json, Value};
+
+use crate::pose::{emit, number};
 
 /// One target's value.
 pub struct TargetValue {
@@ -114,15 +115,6 @@ pub fn values(clump_path: &Path, anim_path: &Path, time: f32) -> Result<Vec<Atom
     Ok(out)
 }
 
-/// An f32 as the shortest decimal that reads back as the same f32.
-fn number(x: f32) -> Value {
-    x.to_string()
-        .parse::<f64>()
-        .ok()
-        .and_then(serde_json::Number::from_f64)
-        .map_or(Value::Null, Value::Number)
-}
-
 /// The JSON form: `{"time":T,"atomics":[{"atomic":A,"geometry":G,"looped":B,
 /// "targets":[{"index":I,"name":S|null,"value":V}]}]}`.
 pub fn to_json(time: f32, atomics: &[AtomicValues]) -> Value {
@@ -142,15 +134,6 @@ pub fn to_json(time: f32, atomics: &[AtomicValues]) -> Value {
         })
         .collect();
     json!({ "time": number(time), "atomics": atomics })
-}
-
-/// Writes `text` to standard output; a closed pipe is not an error.
-fn emit(text: &str) -> Result<(), String> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
-        _ => Ok(()),
-    }
 }
 
 pub fn run(clump: &Path, anim: &Path, time: f32, as_json: bool) -> Result<(), String> {
