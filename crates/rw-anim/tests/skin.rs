@@ -688,7 +688,7 @@ fn t40_clump_integration() {
     for (p, r) in sv.positions.iter().zip(&g.morph_targets[0].vertices) {
         assert!(close(*p, *r, 1e-5), "{p} vs {r}");
     }
-    assert_eq!(sv.normals.len(), 8);
+    assert_eq!(sv.normals.len(), g.morph_targets[0].vertices.len());
     // Without a link, skinning is an error.
     skin::atomic_set_hierarchy(&mut c.atomics[0], None);
     assert!(skin::clump_skin_atomic(&mut c, 0).is_err());

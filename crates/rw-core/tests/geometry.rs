@@ -718,7 +718,7 @@ fn pre_34_clump(engine: &Engine, sp: SurfaceProperties) {
     assert_eq!(a.unused, None);
     assert_eq!(a.flags, 5);
     let g = back.atomic_geometry(0).expect("inline geometry");
-    assert_eq!(g.vertex_count(), 8);
+    assert_eq!(g.vertex_count(), 24);
     assert_eq!(g.surface_props, Some(sp));
     assert_eq!(
         g.materials.get(0).unwrap().effective_surface_properties(),
