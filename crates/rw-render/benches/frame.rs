@@ -151,7 +151,7 @@ fn main() {
         let opts = LoadOptions {
             txd: txd.map(|t| rw_corpus::read(&root, t)),
             image_path: format!("{};{}", d.display(), d.join("textures").display()),
-            anim: None,
+            ..Default::default()
         };
         framed(
             load_scene(&rw_corpus::read(&root, rel), &opts).unwrap(),

@@ -1,13 +1,15 @@
 //! Loading a scene from stream bytes (what `rwkit render` and the corpus tests draw): the clumps
-//! (posed by an optional HAnim animation and skinned) and worlds of a RenderWare file, with
+//! (posed by an optional HAnim animation and skinned, morphed by their interpolators and
+//! delta-morphed by an optional DMorph animation) and worlds of a RenderWare file, with
 //! textures from an optional TXD and an image path (`RwTexDictionaryStreamRead`,
 //! `RwImageSetPath`, `RwTextureRead`).
 
 use std::sync::Arc;
 
 use rw_anim::anim::{AnimRegistry, PlayableAnimation};
+use rw_anim::dmorph::DMorphAnimation;
 use rw_anim::stdkey::HAnimInterpFrame;
-use rw_anim::{cmpkey, hanim, skin, stdkey};
+use rw_anim::{cmpkey, dmorph, hanim, morph, skin, stdkey};
 use rw_core::texture_read::TextureDictionary;
 use rw_core::{Engine, Object, RwFile};
 
@@ -23,19 +25,29 @@ pub struct LoadOptions {
     pub txd: Option<Vec<u8>>,
     /// The `;`-separated image path for textures not in the dictionary.
     pub image_path: String,
-    /// An `.anm` file's bytes and the time to play it to.
-    pub anim: Option<(Vec<u8>, f32)>,
+    /// An HAnim `.anm` file's bytes.
+    pub anim: Option<Vec<u8>>,
+    /// A DMorph `.dma` file's bytes, played on every delta-morph atomic.
+    pub dma: Option<Vec<u8>>,
+    /// Give geometries with several morph targets and no interpolators the morph example's
+    /// (`morph::geometry_create_example_interpolators`).
+    pub morph_example: bool,
+    /// The time in seconds every animation is played to: the HAnim animation (wrapping into
+    /// its duration), the morph interpolators and the DMorph animation (these need ≥ 0).
+    pub time: f32,
 }
 
 fn scene_err(what: &str, e: impl std::fmt::Display) -> RenderError {
     RenderError::Scene(format!("{what}: {e}"))
 }
 
-/// An engine with the plugins drawing needs (RpHAnim, RpSkin).
+/// An engine with the plugins drawing needs (RpHAnim, RpSkin, RpMorph, RpDMorph).
 pub fn engine() -> Result<Engine> {
     let mut e = Engine::init();
     hanim::attach(&mut e).map_err(|e| scene_err("RpHAnimPluginAttach", e))?;
     skin::attach(&mut e).map_err(|e| scene_err("RpSkinPluginAttach", e))?;
+    morph::attach(&mut e).map_err(|e| scene_err("RpMorphPluginAttach", e))?;
+    dmorph::attach(&mut e).map_err(|e| scene_err("RpDMorphPluginAttach", e))?;
     e.open().map_err(|e| scene_err("RwEngineOpen", e))?;
     e.start().map_err(|e| scene_err("RwEngineStart", e))?;
     Ok(e)
@@ -77,19 +89,31 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
         }
         textures.reader.current = Some(dict);
     }
-    let anim = match &opts.anim {
-        Some((b, t)) => Some((read_hanim_animation(b)?, *t)),
+    let anim = opts.anim.as_deref().map(read_hanim_animation).transpose()?;
+    let dma = match &opts.dma {
+        Some(b) => Some(Arc::new(
+            DMorphAnimation::from_bytes(b).map_err(|e| scene_err("dma", e))?,
+        )),
         None => None,
     };
     let mut found = false;
     for o in read.file.objects {
         match o {
-            Object::Clump(c) => {
-                let mut ac = AnimatedClump::new(*c)?;
-                if let Some((a, t)) = &anim {
-                    ac.set_animation(Arc::clone(a))?;
-                    ac.set_time(*t)?;
+            Object::Clump(mut c) => {
+                if opts.morph_example {
+                    for g in c.geometries_mut() {
+                        morph::geometry_create_example_interpolators(g)
+                            .map_err(|e| scene_err("morph", e))?;
+                    }
                 }
+                let mut ac = AnimatedClump::new(*c)?;
+                if let Some(a) = &anim {
+                    ac.set_animation(Arc::clone(a))?;
+                }
+                if let Some(d) = &dma {
+                    ac.set_dmorph_animation(Arc::clone(d))?;
+                }
+                ac.set_time(opts.time)?;
                 ac.update()?;
                 ac.add_to_scene(&mut scene, &mut textures, true);
                 found = true;

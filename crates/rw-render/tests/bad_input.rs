@@ -190,7 +190,7 @@ fn corrupt_files_are_errors_not_panics() {
     };
     assert!(load_scene(&good, &opts).is_err());
     let opts = LoadOptions {
-        anim: Some((vec![1, 2, 3], 0.0)),
+        anim: Some(vec![1, 2, 3]),
         ..Default::default()
     };
     assert!(load_scene(&good, &opts).is_err());

@@ -25,7 +25,9 @@ fn corpus_scene(rel: &str, txd: Option<&str>, anim: Option<(&str, f32)>) -> Opti
     let opts = LoadOptions {
         txd: txd.map(|t| rw_corpus::read(&root, t)),
         image_path: format!("{};{}", dir.display(), dir.join("textures").display()),
-        anim: anim.map(|(a, t)| (rw_corpus::read(&root, a), t)),
+        anim: anim.map(|(a, _)| rw_corpus::read(&root, a)),
+        time: anim.map_or(0.0, |(_, t)| t),
+        ..Default::default()
     };
     let mut s =
         load_scene(&rw_corpus::read(&root, rel), &opts).unwrap_or_else(|e| panic!("{rel}: {e}"));

@@ -8,7 +8,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use rw_anim::morph;
-use rw_core::geometry::Geometry;
 use rw_core::types::{Sphere, V3d};
 use serde_json::{json, Value};
 
@@ -42,28 +41,9 @@ pub struct AtomicMorph {
     pub vertex_0: Option<V3d>,
 }
 
-/// The morph example's interpolators (`examples/morph`, spec §5.2) on a geometry of `n ≥ 2`
-/// targets that has none: for i = 1..n−1, `2(i−1)`: 0 → i over i/2 s and `2(i−1)+1`: i → 0
-/// over (i+1)/2 s, so the globe goes 0→1→0→2→0→3→0.
-pub fn example_interpolators(g: &mut Geometry) -> Result<(), String> {
-    let n = g.morph_targets.len();
-    if n < 2 || morph::geometry_get_num_interpolators(g) > 0 {
-        return Ok(());
-    }
-    let err = |e: rw_core::error::Error| e.to_string();
-    morph::geometry_create_interpolators(g, (n - 1) * 2).map_err(err)?;
-    for i in 1..n {
-        let t = u16::try_from(i).map_err(|_| format!("{n} morph targets"))?;
-        let k = 2 * (i - 1);
-        morph::geometry_set_interpolator(g, k, 0, t, i as f32 / 2.0).map_err(err)?;
-        morph::geometry_set_interpolator(g, k + 1, t, 0, (i + 1) as f32 / 2.0).map_err(err)?;
-    }
-    Ok(())
-}
-
 /// Plays the morph of every atomic of the clump in `path` for `time` seconds from the start
 /// (interpolator 0, position 0). With `example`, geometries of several targets and no
-/// interpolators get the morph example's ([`example_interpolators`]).
+/// interpolators get the morph example's (`morph::geometry_create_example_interpolators`).
 pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, String> {
     if !(time.is_finite() && time >= 0.0) {
         return Err(format!("--time {time}: not a finite number of seconds ≥ 0"));
@@ -71,7 +51,7 @@ pub fn play(path: &Path, time: f32, example: bool) -> Result<Vec<AtomicMorph>, S
     let mut clump = read_clump_with(path, &crate::plugins::engine()?)?;
     if example {
         for g in clump.geometries_mut() {
-            example_interpolators(g)?;
+            morph::geometry_create_example_interpolators(g).map_err(|e| e.to_string())?;
         }
     }
     let at = |e: rw_core::error::Error| format!("{}: {e}", path.display());

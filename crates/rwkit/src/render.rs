@@ -30,7 +30,15 @@ pub struct RenderArgs {
     /// An HAnim animation (.anm) to pose the clump with.
     #[arg(long)]
     pub anim: Option<PathBuf>,
-    /// The animation time in seconds (wraps into its duration).
+    /// A DMorph animation (.dma) to play on the clump's delta-morph atomics.
+    #[arg(long)]
+    pub dma: Option<PathBuf>,
+    /// Give geometries with several morph targets and no interpolators the SDK morph
+    /// example's interpolators (0→1→0→2→0…), so they morph.
+    #[arg(long)]
+    pub morph_example: bool,
+    /// The time in seconds every animation is played to: the HAnim animation (wrapping into
+    /// its duration), morph interpolators and the DMorph animation (≥ 0 for these).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub time: f32,
     /// `auto` (frame the bounding sphere) or `EX,EY,EZ:TX,TY,TZ` (eye and target).
@@ -126,10 +134,10 @@ fn file_scene(a: &RenderArgs, file: &Path) -> Result<Scene, String> {
             Some(t) => t.display().to_string(),
             None => format!("{};{}", dir.display(), dir.join("textures").display()),
         },
-        anim: match &a.anim {
-            Some(p) => Some((read(p)?, a.time)),
-            None => None,
-        },
+        anim: a.anim.as_deref().map(read).transpose()?,
+        dma: a.dma.as_deref().map(read).transpose()?,
+        morph_example: a.morph_example,
+        time: a.time,
     };
     load_scene(&read(file)?, &opts).map_err(|e| format!("{}: {e}", file.display()))
 }

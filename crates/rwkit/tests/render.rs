@@ -119,6 +119,58 @@ fn render_hanim1_posed() {
     assert_eq!(png_size(&out), (64, 64));
 }
 
+/// Renders `args` with a fixed camera at 64×64 and returns the pixels (`None`: skipped).
+fn render_pixels(name: &str, args: &[&str]) -> Option<Vec<u8>> {
+    let out = tmp(name);
+    let mut all = vec!["render"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--size", "64x64", "-o", out.to_str().unwrap()]);
+    let o = rwkit(&all);
+    if no_gpu(&o) {
+        return None;
+    }
+    assert!(o.status.success(), "{name}: {}", stderr(&o));
+    Some(image::open(&out).unwrap().to_rgba8().into_raw())
+}
+
+#[test]
+fn render_morph_and_dmorph_move_with_time() {
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
+    let hand = root.join("rwsdk37/examples/morph/models/hand.dff");
+    let hand = hand.to_str().unwrap();
+    let cam = "130,280,200:130,280,0";
+    let Some(a) = render_pixels("hand0.png", &[hand, "--camera", cam, "--time", "0"]) else {
+        return;
+    };
+    let b = render_pixels("hand1.png", &[hand, "--camera", cam, "--time", "1.1"]).unwrap();
+    assert_ne!(a, b, "the hand morphs between 0 s and 1.1 s");
+    let m = root.join("rwsdk37/examples/dmorph/models");
+    let face = m.join("face.dff");
+    let dma = m.join("face.dma");
+    let (face, dma) = (face.to_str().unwrap(), dma.to_str().unwrap());
+    let still = render_pixels("face.png", &[face, "--time", "1"]).unwrap();
+    let moved = render_pixels("face1.png", &[face, "--dma", dma, "--time", "1"]).unwrap();
+    assert_ne!(still, moved, "the DMorph animation moves the face");
+    let globe = root.join("rwsdk37/examples/morph/models/world.dff");
+    let globe = globe.to_str().unwrap();
+    let g0 = render_pixels("g0.png", &[globe, "--time", "0.75"]).unwrap();
+    let g1 = render_pixels("g1.png", &[globe, "--morph-example", "--time", "0.75"]).unwrap();
+    assert_ne!(g0, g1, "--morph-example makes the globe morph");
+    // A DMorph animation on a clump without delta targets is an error.
+    let o = rwkit(&[
+        "render",
+        hand,
+        "--dma",
+        dma,
+        "-o",
+        tmp("x.png").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("DMorph"), "{}", stderr(&o));
+}
+
 #[test]
 fn render_bad_arguments_fail_with_one_line() {
     let out = tmp("bad.png");

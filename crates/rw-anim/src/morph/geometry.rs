@@ -143,3 +143,23 @@ pub fn geometry_set_callback(geometry: &mut Geometry, callback: MorphCallback) -
 pub fn geometry_get_callback(geometry: &Geometry) -> Option<MorphCallback> {
     geometry_morph(geometry)?.callback.clone()
 }
+
+/// The morph example's interpolators (`examples/morph`, spec §5.2) on a geometry of `n ≥ 2`
+/// morph targets that has none: for i = 1..n−1, interpolator `2(i−1)` goes 0 → i over i/2 s
+/// and `2(i−1)+1` goes i → 0 over (i+1)/2 s, so the globe goes 0→1→0→2→0→3→0. A geometry
+/// with fewer targets or with interpolators already is left alone.
+pub fn geometry_create_example_interpolators(g: &mut Geometry) -> Result<()> {
+    let n = g.morph_targets.len();
+    if n < 2 || geometry_get_num_interpolators(g) > 0 {
+        return Ok(());
+    }
+    geometry_create_interpolators(g, (n - 1) * 2)?;
+    for i in 1..n {
+        let t = u16::try_from(i)
+            .map_err(|_| Error::usage(format!("{n} morph targets: too many for interpolators")))?;
+        let k = 2 * (i - 1);
+        geometry_set_interpolator(g, k, 0, t, i as f32 / 2.0)?;
+        geometry_set_interpolator(g, k + 1, t, 0, (i + 1) as f32 / 2.0)?;
+    }
+    Ok(())
+}

@@ -32,9 +32,9 @@ pub use atomic::{
     MAX_CALLBACKS_PER_ADD_TIME,
 };
 pub use geometry::{
-    geometry_create_interpolators, geometry_get_callback, geometry_get_interpolator,
-    geometry_get_num_interpolators, geometry_morph, geometry_set_callback,
-    geometry_set_interpolator, geometry_set_next_interpolator,
+    geometry_create_example_interpolators, geometry_create_interpolators, geometry_get_callback,
+    geometry_get_interpolator, geometry_get_num_interpolators, geometry_morph,
+    geometry_set_callback, geometry_set_interpolator, geometry_set_next_interpolator,
 };
 pub use job::{interpolated_vertices, morph_vertices, MorphedVertices};
 pub use stream::{attach, MorphAtomicCodec, MorphGeometryCodec};
