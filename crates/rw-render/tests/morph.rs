@@ -265,7 +265,7 @@ fn morphs_change_the_drawn_image() {
     // The same camera for both times: the t = 0 framing.
     let h0 = framed(h0);
     let mut h1 = load(HAND, None, 0.5).unwrap();
-    h1.camera = h0.camera.clone();
+    h1.camera = h0.camera;
     h1.lights = h0.lights.clone();
     let (a, b) = (
         render_size(&mut r, &h0, 128, 128),
