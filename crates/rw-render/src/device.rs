@@ -1,7 +1,7 @@
-//! Headless device creation (the PC driver's `RwEngineOpen`/`RwEngineStart` device step): a
-//! wgpu instance on the Vulkan backend without a display, its first adapter (Mesa's lavapipe
-//! "llvmpipe" on the test machines) and a device whose uncaptured errors are collected instead
-//! of panicking.
+//! Device creation (the PC driver's `RwEngineOpen`/`RwEngineStart` device step): a wgpu
+//! instance on the Vulkan backend, headless or for a window, its first adapter (Mesa's
+//! lavapipe "llvmpipe" on the test machines) and a device whose uncaptured errors are
+//! collected instead of panicking.
 
 use std::sync::{Arc, Mutex};
 
@@ -18,6 +18,8 @@ pub struct Gpu {
     /// The adapter's features (BC compression, clamp-to-border, …).
     pub adapter_features: wgpu::Features,
     errors: Arc<Mutex<Vec<String>>>,
+    /// The adapter (a window's surface asks it for its capabilities).
+    pub adapter: wgpu::Adapter,
 }
 
 impl Gpu {
@@ -26,11 +28,33 @@ impl Gpu {
     pub fn headless() -> Result<Gpu> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = wgpu::Backends::VULKAN;
+        Gpu::on_instance(&wgpu::Instance::new(desc), None)
+    }
+
+    /// `RwEngineStart` for a window (`RwEngineOpen` with the window as the display): the
+    /// display's Vulkan instance, a surface on `window` and an adapter that can present to it.
+    pub fn for_window(
+        display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>,
+        window: impl Into<wgpu::SurfaceTarget<'static>>,
+    ) -> Result<(Gpu, wgpu::Surface<'static>)> {
+        let mut desc = wgpu::InstanceDescriptor::new_with_display_handle(display);
+        desc.backends = wgpu::Backends::VULKAN;
         let instance = wgpu::Instance::new(desc);
+        let surface = instance
+            .create_surface(window)
+            .map_err(|e| RenderError::Device(format!("window surface: {e}")))?;
+        let gpu = Gpu::on_instance(&instance, Some(&surface))?;
+        Ok((gpu, surface))
+    }
+
+    fn on_instance(
+        instance: &wgpu::Instance,
+        compatible_surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<Gpu> {
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::default(),
             force_fallback_adapter: false,
-            compatible_surface: None,
+            compatible_surface,
         }))
         .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
         let info = adapter.get_info();
@@ -55,6 +79,7 @@ impl Gpu {
             adapter_name: info.name,
             adapter_features,
             errors,
+            adapter,
         })
     }
 

@@ -4,10 +4,11 @@
 //! `rendering.md`): RenderWare's camera mapping, its per-vertex lighting model, material and
 //! prelight colour equation, textures with RW filter/addressing and mip levels, vertex and
 //! texture alpha, alpha test, Z states, fog and render order. CPU produces (skinning through
-//! rw-anim), GPU draws: headless on wgpu's Vulkan backend (Mesa lavapipe in CI).
+//! rw-anim), GPU draws: headless on wgpu's Vulkan backend (Mesa lavapipe in CI) or into a
+//! window ([`present`]).
 //!
 //! One module per concern: [`camera`], [`light`], [`material`], [`texture`], [`state`],
-//! [`pipeline`], [`scene`], [`skin`], [`renderer`].
+//! [`pipeline`], [`scene`], [`skin`], [`renderer`], [`present`].
 
 #![warn(missing_docs)]
 
@@ -18,6 +19,7 @@ pub mod light;
 pub mod load;
 pub mod material;
 pub mod pipeline;
+pub mod present;
 pub mod renderer;
 pub mod sample;
 pub mod scene;

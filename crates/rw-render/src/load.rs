@@ -66,6 +66,34 @@ pub fn read_hanim_animation(bytes: &[u8]) -> Result<Arc<dyn PlayableAnimation<HA
 /// The scene of a file's clumps and worlds (default camera and no lights: the caller places
 /// them). Clumps are added to the world (they get local lights).
 pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
+    Ok(load_animated(bytes, opts)?.scene)
+}
+
+/// A loaded scene that keeps its clumps' animations playing (what `rwkit view` draws each
+/// frame).
+pub struct AnimatedScene {
+    /// The scene.
+    pub scene: Scene,
+    /// Each clump with the index of its first atomic in `scene.atomics`.
+    pub clumps: Vec<(AnimatedClump, usize)>,
+}
+
+impl AnimatedScene {
+    /// Advances every animation by `dt` seconds (`RpHAnimHierarchyAddAnimTime`,
+    /// `RpMorphAtomicAddTime`, `RpDMorphAtomicAddTime`) and refreshes the scene's vertices
+    /// and frames.
+    pub fn advance(&mut self, dt: f32) -> Result<()> {
+        for (c, first) in &mut self.clumps {
+            c.add_time(dt)?;
+            c.update()?;
+            c.refresh_scene(&mut self.scene, *first)?;
+        }
+        Ok(())
+    }
+}
+
+/// [`load_scene`] keeping the clumps for [`AnimatedScene::advance`].
+pub fn load_animated(bytes: &[u8], opts: &LoadOptions) -> Result<AnimatedScene> {
     let e = engine()?;
     let read = RwFile::read(bytes, &e).map_err(|e| scene_err("file", e))?;
     let mut textures = TextureSource::with_path(&opts.image_path);
@@ -97,6 +125,7 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
         None => None,
     };
     let mut found = false;
+    let mut clumps = Vec::new();
     for o in read.file.objects {
         match o {
             Object::Clump(mut c) => {
@@ -115,7 +144,9 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
                 }
                 ac.set_time(opts.time)?;
                 ac.update()?;
+                let first = scene.atomics.len();
                 ac.add_to_scene(&mut scene, &mut textures, true);
+                clumps.push((ac, first));
                 found = true;
             }
             Object::World(w) => {
@@ -130,5 +161,5 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
             "the file holds neither a clump nor a world".into(),
         ));
     }
-    Ok(scene)
+    Ok(AnimatedScene { scene, clumps })
 }

@@ -281,6 +281,13 @@ pub struct Target {
     depth_view: wgpu::TextureView,
 }
 
+impl Target {
+    /// The camera raster's view (what [`crate::present::Presenter`] shows).
+    pub fn color_view(&self) -> &wgpu::TextureView {
+        &self.color_view
+    }
+}
+
 struct GpuTexture {
     _keep: Arc<RenderTexture>,
     view: wgpu::TextureView,
@@ -398,7 +405,9 @@ impl Renderer {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             })
         };
@@ -697,7 +706,7 @@ impl Renderer {
         Ok((self.read_color(&t)?, f))
     }
 
-    fn read_back(
+    pub(crate) fn read_back(
         &self,
         texture: &wgpu::Texture,
         aspect: wgpu::TextureAspect,

@@ -121,6 +121,12 @@ pub fn pose_sample(clump: &mut AnimatedClump, time: f32) -> Result<()> {
 /// The sample scene at `time` seconds on a `width × height` raster: the skinned cube seen
 /// from the front-right, above, with ambient 0.3 and a white directional light.
 pub fn sample_scene(time: f32, width: u32, height: u32) -> Result<Scene> {
+    Ok(sample_animated(time, width, height)?.1)
+}
+
+/// [`sample_scene`] with the clump kept for posing later frames ([`pose_sample`] then
+/// [`AnimatedClump::refresh_scene`] at atomic 0).
+pub fn sample_animated(time: f32, width: u32, height: u32) -> Result<(AnimatedClump, Scene)> {
     let mut clump = AnimatedClump::new(skinned_cube()?)?;
     pose_sample(&mut clump, time)?;
     let mut textures = TextureSource::default();
@@ -136,5 +142,5 @@ pub fn sample_scene(time: f32, width: u32, height: u32) -> Result<Scene> {
         SceneLight::ambient(Vec3::splat(0.3)),
         SceneLight::directional(Vec3::new(-0.5, -0.8, -0.6), Vec3::splat(0.9)),
     ];
-    Ok(scene)
+    Ok((clump, scene))
 }

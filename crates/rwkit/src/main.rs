@@ -19,6 +19,7 @@ mod plugins;
 mod pose;
 mod render;
 mod uvanim;
+mod view;
 mod world;
 
 /// Inspect, check and convert RenderWare Graphics binary streams.
@@ -175,6 +176,9 @@ enum Command {
     /// Draw a clump or world headless (wgpu, Vulkan) into a PNG: `render FILE -o OUT.png`,
     /// `render --sample -o OUT.png`.
     Render(render::RenderArgs),
+    /// Open a clump, world or the built-in sample in a window with an orbit camera (drag to
+    /// orbit, wheel to zoom, Space to pause, Escape to quit) and play its animations.
+    View(view::ViewArgs),
     /// Read a file and write it back (through a temporary file renamed into place).
     Convert {
         /// Input file.
@@ -254,6 +258,7 @@ fn main() -> ExitCode {
         ),
         Command::World { command } => world::run(command),
         Command::Render(args) => render::run(&args),
+        Command::View(args) => view::run(args),
         Command::Convert {
             input,
             output,

@@ -9,12 +9,12 @@ use clap::Args;
 use glam::Vec3;
 use rw_core::types::Rgba;
 use rw_render::light::SceneLight;
-use rw_render::load::{load_scene, LoadOptions};
-use rw_render::{RenderCamera, Renderer, Scene};
+use rw_render::load::{load_animated, AnimatedScene, LoadOptions};
+use rw_render::{RenderCamera, Renderer};
 
-/// Arguments of `rwkit render`.
+/// What to draw, shared by `rwkit render` and `rwkit view`.
 #[derive(Args, Debug)]
-pub struct RenderArgs {
+pub struct SceneArgs {
     /// The clump (.dff) or world (.bsp) to draw (omit with --sample).
     #[arg(required_unless_present = "sample")]
     pub file: Option<PathBuf>,
@@ -41,15 +41,23 @@ pub struct RenderArgs {
     /// its duration), morph interpolators and the DMorph animation (≥ 0 for these).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub time: f32,
-    /// `auto` (frame the bounding sphere) or `EX,EY,EZ:TX,TY,TZ` (eye and target).
-    #[arg(long, default_value = "auto")]
-    pub camera: String,
     /// A light, repeatable: `ambient:R,G,B`, `directional:DX,DY,DZ:R,G,B` (the direction the
     /// light travels), `point:X,Y,Z:RADIUS:R,G,B`, `spot:X,Y,Z:DX,DY,DZ:RADIUS:ANGLE:R,G,B`,
     /// `softspot:…` (angle: cone half-angle in degrees). Default: ambient 0.3 and a white
     /// directional light 0.8 travelling along the view direction, from above and left.
     #[arg(long, allow_hyphen_values = true)]
     pub light: Vec<String>,
+}
+
+/// Arguments of `rwkit render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// What to draw.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// `auto` (frame the bounding sphere) or `EX,EY,EZ:TX,TY,TZ` (eye and target).
+    #[arg(long, default_value = "auto")]
+    pub camera: String,
     /// Image size `WxH`.
     #[arg(long, default_value = "512x512")]
     pub size: String,
@@ -124,11 +132,10 @@ pub fn parse_light(s: &str) -> Result<SceneLight, String> {
     }
 }
 
-/// Builds the scene of a file (everything but the camera and lights).
-fn file_scene(a: &RenderArgs, file: &Path) -> Result<Scene, String> {
-    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()));
+/// The load options of a file's scene (textures, animations, time).
+fn load_options(a: &SceneArgs, file: &Path) -> Result<LoadOptions, String> {
     let dir = file.parent().unwrap_or(Path::new("."));
-    let opts = LoadOptions {
+    Ok(LoadOptions {
         txd: a.txd.as_deref().map(read).transpose()?,
         image_path: match &a.textures {
             Some(t) => t.display().to_string(),
@@ -138,26 +145,37 @@ fn file_scene(a: &RenderArgs, file: &Path) -> Result<Scene, String> {
         dma: a.dma.as_deref().map(read).transpose()?,
         morph_example: a.morph_example,
         time: a.time,
-    };
-    load_scene(&read(file)?, &opts).map_err(|e| format!("{}: {e}", file.display()))
+    })
+}
+
+fn read(p: &Path) -> Result<Vec<u8>, String> {
+    std::fs::read(p).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// Loads a file's scene keeping its animations (everything but the camera and lights).
+pub fn file_scene(a: &SceneArgs, file: &Path) -> Result<AnimatedScene, String> {
+    load_animated(&read(file)?, &load_options(a, file)?)
+        .map_err(|e| format!("{}: {e}", file.display()))
+}
+
+/// Checks `--time` and parses the `--light`s.
+pub fn check_scene_args(a: &SceneArgs) -> Result<Vec<SceneLight>, String> {
+    if !a.time.is_finite() {
+        return Err(format!("--time {}: not a finite number", a.time));
+    }
+    a.light.iter().map(|l| parse_light(l)).collect()
 }
 
 /// Runs `rwkit render`.
 pub fn run(a: &RenderArgs) -> Result<(), String> {
     let size = parse_size(&a.size)?;
-    if !a.time.is_finite() {
-        return Err(format!("--time {}: not a finite number", a.time));
-    }
-    let lights: Vec<SceneLight> = a
-        .light
-        .iter()
-        .map(|l| parse_light(l))
-        .collect::<Result<_, _>>()?;
-    let mut scene = match (&a.file, a.sample) {
+    let sa = &a.scene;
+    let lights = check_scene_args(sa)?;
+    let mut scene = match (&sa.file, sa.sample) {
         (_, true) => {
-            rw_render::sample::sample_scene(a.time, size.0, size.1).map_err(|e| e.to_string())?
+            rw_render::sample::sample_scene(sa.time, size.0, size.1).map_err(|e| e.to_string())?
         }
-        (Some(f), false) => file_scene(a, f)?,
+        (Some(f), false) => file_scene(sa, f)?.scene,
         (None, false) => return Err("give a FILE or --sample".into()),
     };
     if a.camera != "auto" {
@@ -175,7 +193,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
         cam.far = (d + sphere.radius * 2.0).max(1.0);
         cam.near = (cam.far * 0.0005).max((d - sphere.radius * 2.0).max(cam.far * 0.0005));
         scene.camera = cam;
-    } else if !a.sample {
+    } else if !sa.sample {
         let sphere = scene.bounding_sphere();
         scene.camera =
             RenderCamera::framing(&sphere, Vec3::new(0.5, 0.4, 1.0), Vec3::Y, size.0, size.1)
@@ -183,7 +201,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     }
     if !lights.is_empty() {
         scene.lights = lights;
-    } else if !a.sample {
+    } else if !sa.sample {
         scene.lights = rw_render::light::viewer_lights(&scene.camera);
     }
     let mut r = Renderer::headless().map_err(|e| e.to_string())?;
@@ -193,20 +211,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     for w in &frame.warnings {
         eprintln!("rwkit: warning: {w}");
     }
-    let mut png = Vec::new();
-    {
-        use image::ImageEncoder;
-        image::codecs::png::PngEncoder::new(&mut png)
-            .write_image(
-                &img.pixels,
-                img.width,
-                img.height,
-                image::ExtendedColorType::Rgba8,
-            )
-            .map_err(|e| format!("encoding PNG: {e}"))?;
-    }
-    rw_core::file::write_file_atomically(&a.output, &png)
-        .map_err(|e| format!("{}: {e}", a.output.display()))?;
+    write_png(&a.output, &img)?;
     println!(
         "{}: {}x{} on {} ({} draws)",
         a.output.display(),
@@ -216,4 +221,19 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
         frame.draws.len()
     );
     Ok(())
+}
+
+/// Writes an image as PNG through a temporary file renamed into place.
+pub fn write_png(path: &Path, img: &rw_core::native::RgbaImage) -> Result<(), String> {
+    use image::ImageEncoder;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(
+            &img.pixels,
+            img.width,
+            img.height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .map_err(|e| format!("encoding PNG: {e}"))?;
+    rw_core::file::write_file_atomically(path, &png).map_err(|e| format!("{}: {e}", path.display()))
 }
