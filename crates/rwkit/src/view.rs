@@ -48,8 +48,8 @@ pub struct ViewArgs {
 enum Playing {
     File(rw_render::load::AnimatedScene),
     Sample {
-        clump: AnimatedClump,
-        scene: Scene,
+        clump: Box<AnimatedClump>,
+        scene: Box<Scene>,
         time: f32,
     },
 }
@@ -219,8 +219,8 @@ impl App {
                 let (clump, scene) =
                     rw_render::sample::sample_animated(sa.time, w, h).map_err(|e| e.to_string())?;
                 Playing::Sample {
-                    clump,
-                    scene,
+                    clump: Box::new(clump),
+                    scene: Box::new(scene),
                     time: sa.time,
                 }
             }
