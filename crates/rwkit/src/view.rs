@@ -46,7 +46,7 @@ pub struct ViewArgs {
 
 /// What plays: a file's scene with its animations, or the built-in sample.
 enum Playing {
-    File(rw_render::load::AnimatedScene),
+    File(Box<rw_render::load::AnimatedScene>),
     Sample {
         clump: Box<AnimatedClump>,
         scene: Box<Scene>,
@@ -224,7 +224,7 @@ impl App {
                     time: sa.time,
                 }
             }
-            (Some(f), false) => Playing::File(file_scene(sa, f)?),
+            (Some(f), false) => Playing::File(Box::new(file_scene(sa, f)?)),
             (None, false) => return Err("give a FILE or --sample".into()),
         };
         let title = match &sa.file {
