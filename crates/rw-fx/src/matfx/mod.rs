@@ -7,6 +7,7 @@
 //! or world sector's enable flag is a typed [`MatFxObject`]. Drawing is a renderer's job: it
 //! reads [`MatFxMaterial::passes`] and, for UV transforms, [`material_get_uv_transform_matrices`].
 
+pub mod bump;
 mod stream;
 mod uv_matrix;
 
@@ -17,6 +18,7 @@ use rw_core::material::Material;
 use rw_core::texture::Texture;
 use rw_core::world::WorldSector;
 
+pub use bump::{bumped_image, bumped_texture};
 pub use stream::{attach, MatFxMaterialCodec, MatFxObjectCodec};
 pub use uv_matrix::UvMatrix;
 
