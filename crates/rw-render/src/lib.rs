@@ -6,7 +6,7 @@
 //! texture alpha, alpha test, Z states, fog and render order. CPU produces (skinning through
 //! rw-anim), GPU draws: headless on wgpu's Vulkan backend (Mesa lavapipe in CI).
 //!
-//! One module per concern: [`camera`], [`light`], [`material`], [`texture`], [`state`],
+//! One module per concern: [`camera`], [`light`], [`material`], [`matfx`], [`texture`], [`state`],
 //! [`pipeline`], [`scene`], [`skin`], [`renderer`].
 
 #![warn(missing_docs)]
@@ -17,6 +17,7 @@ pub mod error;
 pub mod light;
 pub mod load;
 pub mod material;
+pub mod matfx;
 pub mod pipeline;
 pub mod renderer;
 pub mod sample;

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use bytemuck::{Pod, Zeroable};
 use rw_core::types::{Rgba, SurfaceProperties};
 
+use crate::matfx::MatFxDraw;
 use crate::texture::{RenderTexture, SamplerKey};
 
 /// A material as the default pipeline sees it (`RpMaterialGetColor`,
@@ -24,6 +25,9 @@ pub struct DrawMaterial {
     /// Texture-coordinate transform `[u', v'] = M · [u, v, 1]` (rows). Identity by default;
     /// MatFX UV transforms and RpUVAnim drive it per frame.
     pub uv_matrix: [[f32; 3]; 2],
+    /// The material's RpMatFX effect (`RpMatFXMaterialGetEffects` and its data); drawn only
+    /// on atomics / sectors with effects enabled.
+    pub fx: Option<Arc<MatFxDraw>>,
 }
 
 /// The identity UV matrix.
@@ -46,6 +50,7 @@ impl Default for DrawMaterial {
                 address_v: rw_core::texture::address::WRAP,
             },
             uv_matrix: UV_IDENTITY,
+            fx: None,
         }
     }
 }
@@ -73,6 +78,18 @@ pub mod draw_flags {
     pub const NORMALS: u32 = 16;
     /// `ColourOrder::Ps2`.
     pub const PS2_ORDER: u32 = 32;
+}
+
+/// Values of [`DrawUniform::fx`].
+pub mod fx_mode {
+    /// `fx[0]`: the default colour equation.
+    pub const NORMAL: u32 = 0;
+    /// `fx[0]`: the env-map pass (UVs from normals, colour (1, 1, 1, coef)).
+    pub const ENV: u32 = 1;
+    /// `fx[2]`: fog towards black (additive passes).
+    pub const FOG_BLACK: u32 = 1;
+    /// `fx[2]`: fog towards white (multiplicative passes).
+    pub const FOG_WHITE: u32 = 2;
 }
 
 /// One light in the uniform block.
@@ -118,6 +135,15 @@ pub struct DrawUniform {
     pub border_axes: [u32; 4],
     /// The lights.
     pub lights: [LightUniform; MAX_LIGHTS],
+    /// MatFX pass: [mode (0 normal, 1 env map), UV set (0 first, 1 second), fog colour
+    /// (0 the frame's, 1 black, 2 white), env map × destination alpha].
+    pub fx: [u32; 4],
+    /// Env map: the projection frame's right axis (xyz) and the quantised coefficient (w).
+    pub env_x: [f32; 4],
+    /// Env map: the projection frame's up axis.
+    pub env_y: [f32; 4],
+    /// Unused (keeps the block at the stride).
+    pub fx_pad: [f32; 4],
 }
 
 /// Byte stride between draw uniform blocks in the dynamic uniform buffer.

@@ -14,7 +14,7 @@ pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// The depth format (§1.5).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// One vertex as uploaded: position, normal, prelight colour, first UV set.
+/// One vertex as uploaded: position, normal, prelight colour, first and second UV sets.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct Vertex {
@@ -26,10 +26,12 @@ pub struct Vertex {
     pub color: [u8; 4],
     /// UV set 0.
     pub uv: [f32; 2],
+    /// UV set 1 (the MatFX dual pass's; a copy of set 0 without one).
+    pub uv2: [f32; 2],
 }
 
-const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 4] = wgpu::vertex_attr_array![
-    0 => Float32x3, 1 => Float32x3, 2 => Unorm8x4, 3 => Float32x2
+const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32x3, 2 => Unorm8x4, 3 => Float32x2, 4 => Float32x2
 ];
 
 /// The states a pipeline bakes in.

@@ -86,17 +86,19 @@ fn light_uniforms(list: &LightList) -> [LightUniform; MAX_LIGHTS] {
     out
 }
 
-fn push_vertices(out: &mut Vec<Vertex>, g: &DrawGeometry) {
+pub(crate) fn push_vertices(out: &mut Vec<Vertex>, g: &DrawGeometry) {
     out.reserve(g.positions.len());
     for (i, p) in g.positions.iter().enumerate() {
         let n = g.normals.as_ref().map_or(glam::Vec3::ZERO, |n| n[i]);
         let c = g.prelit.as_ref().map_or(Rgba::WHITE, |c| c[i]);
         let uv = g.uvs.as_ref().map_or(glam::Vec2::ZERO, |u| u[i]);
+        let uv2 = g.uvs2.as_ref().map_or(uv, |u| u[i]);
         out.push(Vertex {
             pos: p.to_array(),
             normal: n.to_array(),
             color: [c.r, c.g, c.b, c.a],
             uv: uv.to_array(),
+            uv2: uv2.to_array(),
         });
     }
 }
@@ -242,6 +244,10 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
             border: rgba_f32(st.border_color),
             border_axes: [u32::from(bu), u32::from(bv), 0, 0],
             lights: light_uniforms(lights),
+            fx: [0; 4],
+            env_x: [0.0; 4],
+            env_y: [0.0; 4],
+            fx_pad: [0.0; 4],
         };
         let z_write = st.z_write
             && !(unit.blended && scene.order == OrderMode::Sorted && !scene.blended_zwrite);
@@ -254,7 +260,7 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
         };
         let first_index = frame.indices.len() as u32;
         frame.indices.extend_from_slice(&mesh.indices);
-        frame.draws.push(PreparedDraw {
+        let draw = PreparedDraw {
             unit,
             uniform,
             key,
@@ -264,7 +270,11 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
             texture: if textured { mat.texture.clone() } else { None },
             sampler: mat.sampler,
             lights: lights.clone(),
-        });
+        };
+        match mat.fx.as_deref().filter(|_| scene.matfx_enabled(unit.source)) {
+            None => frame.draws.push(draw),
+            Some(fx) => crate::matfx::push_passes(&mut frame, scene, g, mesh, fx, draw, *world),
+        }
     }
     Ok(frame)
 }

@@ -1,6 +1,7 @@
 //! The built-in sample scene (`rwkit render --sample`): rw-core's textured cube made into a
 //! two-bone skinned clump (RpSkin + RpHAnim built in code), its upper bone swinging with time,
-//! a checker texture generated in code, under an ambient and a directional light.
+//! a checker texture generated in code and an RpMatFX environment map (a sky generated in
+//! code, coefficient 0.4, camera frame), under an ambient and a directional light.
 
 use std::sync::Arc;
 
@@ -11,7 +12,8 @@ use rw_core::clump::Clump;
 use rw_core::frame::FrameId;
 use rw_core::matrix::CombineOp;
 use rw_core::raster::{Raster, FORMAT_888, FORMAT_AUTOMIPMAP, FORMAT_MIPMAP, TYPE_TEXTURE};
-use rw_core::texture::filter;
+use rw_core::stream::LibraryId;
+use rw_core::texture::{filter, Texture};
 use rw_core::texture_read::{LoadedTexture, TextureDictionary};
 
 use crate::camera::RenderCamera;
@@ -24,8 +26,13 @@ fn err(e: rw_core::Error) -> RenderError {
     RenderError::Scene(format!("sample: {e}"))
 }
 
+/// The sample's env-map coefficient (`RpMatFXMaterialSetEnvMapCoefficient`).
+pub const ENV_COEFFICIENT: f32 = 0.4;
+
 /// The skinned cube: root frame, bone 0 at the origin, bone 1 at y = 0.5 (its child); upper
-/// vertices weighted 0.75 on bone 1 and 0.25 on bone 0, lower ones on bone 0.
+/// vertices weighted 0.75 on bone 1 and 0.25 on bone 0, lower ones on bone 0. Its material
+/// has an RpMatFX environment map (`env`, camera frame, [`ENV_COEFFICIENT`]) and the atomic
+/// has effects enabled (`RpMatFXAtomicEnableEffects`).
 pub fn skinned_cube() -> Result<Clump> {
     let mut c = rw_core::sample::cube_clump().map_err(err)?;
     let root = FrameId(0);
@@ -54,6 +61,12 @@ pub fn skinned_cube() -> Result<Clump> {
                 (t.filter_addressing & !0xFF) | u32::from(filter::LINEAR_MIP_LINEAR);
         }
     }
+    for m in &mut g.materials.materials {
+        rw_fx::matfx::material_set_effects(m, rw_fx::matfx::Effects::EnvMap);
+        let mut env = Texture::new("env", LibraryId::DEFAULT);
+        env.filter_addressing = (env.filter_addressing & !0xFF) | u32::from(filter::LINEAR);
+        rw_fx::matfx::material_setup_env_map(m, env, None, false, ENV_COEFFICIENT).map_err(err)?;
+    }
     let verts = g.morph_targets[0].vertices.clone();
     let (w, idx): (Vec<MatrixWeights>, Vec<u32>) = verts
         .iter()
@@ -73,6 +86,9 @@ pub fn skinned_cube() -> Result<Clump> {
         .unzip();
     let s = Skin::create(verts.len(), 2, &w, &idx, &ibms).map_err(err)?;
     skin::geometry_set_skin(g, Some(s)).map_err(err)?;
+    for a in &mut c.atomics {
+        rw_fx::matfx::atomic_enable_effects(a);
+    }
     Ok(c)
 }
 
@@ -103,7 +119,37 @@ pub fn checker_dictionary() -> Result<TextureDictionary> {
         filter_addressing: 0x1106,
         raster: r,
     }));
+    d.add_texture(Arc::new(env_texture()?));
     Ok(d)
+}
+
+/// The sample's 32 × 32 environment map `env`: a sky from deep blue (top) to white at the
+/// horizon (v = ½), brown ground below, and a white sun disc up and to the left.
+pub fn env_texture() -> Result<LoadedTexture> {
+    let mut r = Raster::create(32, 32, 32, u32::from(TYPE_TEXTURE) | FORMAT_888).map_err(err)?;
+    let l = r.lock_mut(0).map_err(err)?;
+    let lerp = |a: [f32; 3], b: [f32; 3], t: f32| -> [u8; 3] {
+        [0, 1, 2].map(|i| (a[i] + (b[i] - a[i]) * t).round() as u8)
+    };
+    for (i, p) in l.pixels.chunks_exact_mut(4).enumerate() {
+        let (x, y) = ((i % 32) as f32 + 0.5, (i / 32) as f32 + 0.5);
+        let v = y / 32.0;
+        let mut c = if v < 0.5 {
+            lerp([30.0, 70.0, 170.0], [235.0, 240.0, 255.0], v * 2.0)
+        } else {
+            lerp([150.0, 110.0, 70.0], [60.0, 40.0, 25.0], (v - 0.5) * 2.0)
+        };
+        if (x - 10.0).powi(2) + (y - 9.0).powi(2) < 12.0 {
+            c = [255, 250, 220];
+        }
+        p.copy_from_slice(&[c[0], c[1], c[2], 255]);
+    }
+    Ok(LoadedTexture {
+        name: "env".into(),
+        mask: String::new(),
+        filter_addressing: 0x1102,
+        raster: r,
+    })
 }
 
 /// The sample's animation: bone 1 swings ±40° about z with a 2-second period.

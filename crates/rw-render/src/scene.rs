@@ -51,6 +51,8 @@ pub struct DrawGeometry {
     pub prelit: Option<Vec<Rgba>>,
     /// The first UV set.
     pub uvs: Option<Vec<Vec2>>,
+    /// The second UV set (`rpGEOMETRYTEXTURED2` with two sets), for the MatFX dual pass.
+    pub uvs2: Option<Vec<Vec2>>,
     /// Meshes in mesh-header order.
     pub meshes: Vec<DrawMesh>,
 }
@@ -192,6 +194,11 @@ impl DrawGeometry {
                 d.uvs = Some(uv.iter().map(|c| Vec2::new(c.u, c.v)).collect());
             }
         }
+        if let Some(uv) = g.tex_coords.get(1) {
+            if uv.len() == n && d.uvs.is_some() {
+                d.uvs2 = Some(uv.iter().map(|c| Vec2::new(c.u, c.v)).collect());
+            }
+        }
         let tris: Vec<([u32; 3], usize)> = match g.mesh_header() {
             Some(h) if !h.meshes.is_empty() => mesh_header_triangles(h),
             _ => {
@@ -225,6 +232,8 @@ pub struct DrawAtomic {
     /// Whether the atomic was added to the world (`RpWorldAddClump`): it then gets local
     /// lights and sector ties.
     pub in_world: bool,
+    /// `RpMatFXAtomicQueryEffects`: the atomic's MatFX materials draw their effects.
+    pub matfx: bool,
 }
 
 impl DrawAtomic {
@@ -281,6 +290,8 @@ pub struct DrawSector {
     /// The sector render callback's answer: `false` draws neither the sector nor its atomics
     /// (as a callback returning NULL, §5.1).
     pub enabled: bool,
+    /// `RpMatFXWorldSectorQueryEffects`: the sector's MatFX materials draw their effects.
+    pub matfx: bool,
 }
 
 /// The BSP tree of a world (`RpPlaneSector` / `RpWorldSector`), sectors by index.
@@ -382,6 +393,23 @@ impl TextureSource {
             ));
             return None;
         };
+        self.upload(&loaded, warnings)
+    }
+
+    /// `RwTextureRead` of a texture chunk without a warning when it is not found.
+    pub fn resolve_loaded(&mut self, t: &Texture) -> Option<Arc<LoadedTexture>> {
+        self.reader.resolve(t)
+    }
+
+    /// The upload form of a loaded texture (one per texture); `None` (with a warning) when
+    /// its raster cannot be used.
+    pub fn upload(
+        &mut self,
+        loaded: &Arc<LoadedTexture>,
+        warnings: &mut Vec<String>,
+    ) -> Option<Arc<RenderTexture>> {
+        let name = &loaded.name;
+        let loaded = Arc::clone(loaded);
         let key = Arc::as_ptr(&loaded) as usize;
         if let Some((_, r)) = self.cache.get(&key) {
             return r.clone();
@@ -397,11 +425,24 @@ impl TextureSource {
         r
     }
 
-    /// The materials of a material list with their textures resolved.
+    /// The materials of a material list with their textures resolved (MatFX frames, which
+    /// need a frame hierarchy, left to the camera).
     pub fn materials(
         &mut self,
         list: &MaterialList,
         warnings: &mut Vec<String>,
+    ) -> Vec<DrawMaterial> {
+        self.materials_with_frames(list, warnings, &|_| None)
+    }
+
+    /// The materials of a material list with their textures and RpMatFX data resolved;
+    /// `frame_ltm` gives a MatFX frame's LTM and whether a directional or spot light hangs
+    /// from it.
+    pub fn materials_with_frames(
+        &mut self,
+        list: &MaterialList,
+        warnings: &mut Vec<String>,
+        frame_ltm: &dyn Fn(FrameId) -> Option<(RwMatrix, bool)>,
     ) -> Vec<DrawMaterial> {
         let mut out = Vec::with_capacity(list.len());
         for i in 0..list.len() {
@@ -414,6 +455,13 @@ impl TextureSource {
             if let Some(t) = &m.texture {
                 d.sampler = SamplerKey::from_filter_addressing(t.filter_addressing);
                 d.texture = self.resolve(t, warnings);
+            }
+            if let Some(fx) = rw_fx::matfx::material_data(m) {
+                if fx.effects != rw_fx::matfx::Effects::Null {
+                    d.fx = Some(Arc::new(crate::matfx::from_material(
+                        self, m, fx, frame_ltm, warnings,
+                    )));
+                }
             }
             out.push(d);
         }
@@ -500,6 +548,9 @@ impl Scene {
         skinned: &[Option<(&[Vec3], &[Vec3])>],
     ) {
         clump.sync_dirty();
+        let ltms: Vec<Option<RwMatrix>> = (0..clump.frames.len())
+            .map(|f| clump.frames.get_ltm(FrameId(f as u32)).ok())
+            .collect();
         for i in (0..clump.atomics.len()).rev() {
             let what = format!("atomic {i}");
             let Some(g) = clump.atomic_geometry(i) else {
@@ -509,7 +560,16 @@ impl Scene {
             };
             let sk = skinned.get(i).copied().flatten();
             let geometry = DrawGeometry::from_geometry(g, sk, &mut self.warnings, &what);
-            let materials = textures.materials(&g.materials, &mut self.warnings);
+            let frame_ltm = |f: FrameId| -> Option<(RwMatrix, bool)> {
+                let m = *ltms.get(f.0 as usize)?.as_ref()?;
+                let directional = clump.lights.iter().any(|l| {
+                    u32::try_from(l.frame).ok() == Some(f.0)
+                        && matches!(l.object.light_type, 1 | 0x81 | 0x82)
+                });
+                Some((m, directional))
+            };
+            let materials =
+                textures.materials_with_frames(&g.materials, &mut self.warnings, &frame_ltm);
             let atomic = &clump.atomics[i];
             let flags = atomic.flags;
             let ltm = match u32::try_from(atomic.frame) {
@@ -527,6 +587,7 @@ impl Scene {
                 ltm,
                 flags,
                 in_world,
+                matfx: rw_fx::matfx::atomic_query_effects(atomic),
             });
         }
     }
@@ -691,6 +752,19 @@ impl Scene {
         }
     }
 
+    /// Whether a source draws its materials' MatFX effects (`RpMatFXAtomicQueryEffects`,
+    /// `RpMatFXWorldSectorQueryEffects`).
+    pub fn matfx_enabled(&self, s: Source) -> bool {
+        match s {
+            Source::Atomic(i) => self.atomics.get(i).is_some_and(|a| a.matfx),
+            Source::Sector(i) => self
+                .world
+                .as_ref()
+                .and_then(|w| w.sectors.get(i))
+                .is_some_and(|x| x.matfx),
+        }
+    }
+
     /// Whether mesh `m` of a source blends (§3.5).
     pub fn mesh_blended(&self, s: Source, m: usize) -> bool {
         let Some((g, mats)) = self.source(s) else {
@@ -804,6 +878,9 @@ fn build_bsp(
                 }
                 if let Some(uv) = ws.tex_coords.first().filter(|u| u.len() == n) {
                     g.uvs = Some(uv.iter().map(|c| Vec2::new(c.u, c.v)).collect());
+                    if let Some(uv) = ws.tex_coords.get(1).filter(|u| u.len() == n) {
+                        g.uvs2 = Some(uv.iter().map(|c| Vec2::new(c.u, c.v)).collect());
+                    }
                 }
                 let tris: Vec<([u32; 3], usize)> = match ws.mesh_header() {
                     Some(h) if !h.meshes.is_empty() => mesh_header_triangles(h),
@@ -822,6 +899,7 @@ fn build_bsp(
                 geometry: g,
                 bbox: ws.bbox(),
                 enabled: true,
+                matfx: rw_fx::matfx::world_sector_query_effects(ws),
             });
             Bsp::Leaf(i)
         }

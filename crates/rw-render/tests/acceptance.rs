@@ -469,6 +469,7 @@ fn one_sector_world(g: DrawGeometry) -> DrawWorld {
             geometry: g,
             bbox,
             enabled: true,
+            matfx: false,
         }],
         bsp: Bsp::Leaf(0),
         render_order: WorldRenderOrder::BackToFront,
@@ -939,6 +940,7 @@ fn two_sector_world() -> DrawWorld {
             geometry: DrawGeometry::default(),
             bbox: BBox { inf, sup },
             enabled: true,
+            matfx: false,
         }
     };
     DrawWorld {

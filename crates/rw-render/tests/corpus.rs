@@ -19,6 +19,16 @@ const MAX_BAD: usize = (SIZE * SIZE / 100) as usize;
 /// The scene of corpus file `rel` with its folder and `textures/` as the image path, framed
 /// like `rwkit render --camera auto` with the viewer lights. `None` without a corpus.
 fn corpus_scene(rel: &str, txd: Option<&str>, anim: Option<(&str, f32)>) -> Option<Scene> {
+    corpus_scene_uva(rel, txd, anim, None)
+}
+
+/// [`corpus_scene`] with a `.uva` dictionary played to a time.
+fn corpus_scene_uva(
+    rel: &str,
+    txd: Option<&str>,
+    anim: Option<(&str, f32)>,
+    uva: Option<(&str, f32)>,
+) -> Option<Scene> {
     let root = rw_corpus::root()?;
     let path = root.join(rel);
     let dir = path.parent().unwrap();
@@ -26,6 +36,7 @@ fn corpus_scene(rel: &str, txd: Option<&str>, anim: Option<(&str, f32)>) -> Opti
         txd: txd.map(|t| rw_corpus::read(&root, t)),
         image_path: format!("{};{}", dir.display(), dir.join("textures").display()),
         anim: anim.map(|(a, t)| (rw_corpus::read(&root, a), t)),
+        uva: uva.map(|(a, t)| (rw_corpus::read(&root, a), t)),
     };
     let mut s =
         load_scene(&rw_corpus::read(&root, rel), &opts).unwrap_or_else(|e| panic!("{rel}: {e}"));
@@ -84,11 +95,13 @@ fn corpus_collis1_world() {
     check("collis1_world", &s);
 }
 
-#[test]
-fn corpus_uvanim_tunnel_static() {
-    let Some(mut s) = corpus_scene("rwsdk37/examples/uvanim/models/tunnel.dff", None, None) else {
-        return;
-    };
+fn tunnel(uva: Option<f32>) -> Option<Scene> {
+    let mut s = corpus_scene_uva(
+        "rwsdk37/examples/uvanim/models/tunnel.dff",
+        None,
+        None,
+        uva.map(|t| ("rwsdk37/examples/uvanim/models/tunnel.uva", t)),
+    )?;
     // Look down the tunnel from inside: along the longest axis of its box.
     let pts: Vec<Vec3> = s
         .atomics
@@ -119,9 +132,33 @@ fn corpus_uvanim_tunnel_static() {
     cam.far = half * 2.5;
     s.camera = cam;
     s.lights = vec![rw_render::light::SceneLight::ambient(Vec3::ONE)];
+    Some(s)
+}
+
+#[test]
+fn corpus_uvanim_tunnel_static() {
+    let Some(s) = tunnel(None) else { return };
     check("uvanim_tunnel", &s);
 }
 
+/// The tunnel with `tunnel.uva` played to 1.25 s: its materials' UV animations drive the
+/// MatFX UV transform, so the texture has moved against the static render.
+#[test]
+fn corpus_uvanim_tunnel_animated() {
+    let Some(s) = tunnel(Some(1.25)) else { return };
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let moved = s.atomics.iter().any(|a| {
+        a.materials.iter().any(|m| {
+            m.fx.as_ref()
+                .is_some_and(|f| f.base_uv != rw_render::material::UV_IDENTITY)
+        })
+    });
+    assert!(moved, "some material's UV matrix is no longer the identity");
+    check("uvanim_tunnel_t1.25", &s);
+}
+
+/// A matfx1 model with its effects: the atomics have MatFX enabled and some material
+/// carries an effect, so the frame has more draws than meshes (the effect passes).
 fn matfx1(name: &str) {
     let Some(s) = corpus_scene(
         &format!("rwsdk37/examples/matfx1/models/{name}.dff"),
@@ -130,26 +167,45 @@ fn matfx1(name: &str) {
     ) else {
         return;
     };
+    assert!(s.atomics.iter().any(|a| a.matfx), "{name}: MatFX enabled");
+    assert!(
+        s.atomics
+            .iter()
+            .any(|a| a.materials.iter().any(|m| m.fx.is_some())),
+        "{name}: a material with an effect"
+    );
+    let f = rw_render::prepare(&s).unwrap();
+    let meshes: usize = s
+        .atomics
+        .iter()
+        .map(|a| a.geometry.meshes.len())
+        .sum();
+    eprintln!("{name}: {} draws for {meshes} meshes; {:?}", f.draws.len(), s.warnings);
     check(&format!("matfx1_{name}"), &s);
 }
 
 #[test]
-fn corpus_matfx1_bucky_base_pass() {
+fn corpus_matfx1_bucky_with_effects() {
     matfx1("bucky");
 }
 
 #[test]
-fn corpus_matfx1_goblet_base_pass() {
+fn corpus_matfx1_goblet_with_effects() {
     matfx1("goblet");
 }
 
 #[test]
-fn corpus_matfx1_goblet2_base_pass() {
+fn corpus_matfx1_goblet2_with_effects() {
     matfx1("goblet2");
 }
 
 #[test]
-fn corpus_matfx1_sphere_base_pass() {
+fn corpus_matfx1_torus_with_effects() {
+    matfx1("torus");
+}
+
+#[test]
+fn corpus_matfx1_sphere_with_effects() {
     matfx1("sphere");
 }
 

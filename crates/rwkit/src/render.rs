@@ -18,7 +18,7 @@ pub struct RenderArgs {
     /// The clump (.dff) or world (.bsp) to draw (omit with --sample).
     #[arg(required_unless_present = "sample")]
     pub file: Option<PathBuf>,
-    /// Draw the built-in sample (a skinned, animated, textured cube) instead of a file.
+    /// Draw the built-in sample (a skinned, animated, environment-mapped cube) instead of a file.
     #[arg(long, conflicts_with = "file")]
     pub sample: bool,
     /// A texture dictionary (.txd) to take textures from.
@@ -30,6 +30,10 @@ pub struct RenderArgs {
     /// An HAnim animation (.anm) to pose the clump with.
     #[arg(long)]
     pub anim: Option<PathBuf>,
+    /// A UV-animation dictionary (.uva): materials with RpUVAnim data play their animations
+    /// to --time (their matrices drive the RpMatFX UV transform).
+    #[arg(long)]
+    pub uva: Option<PathBuf>,
     /// The animation time in seconds (wraps into its duration).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub time: f32,
@@ -127,6 +131,10 @@ fn file_scene(a: &RenderArgs, file: &Path) -> Result<Scene, String> {
             None => format!("{};{}", dir.display(), dir.join("textures").display()),
         },
         anim: match &a.anim {
+            Some(p) => Some((read(p)?, a.time)),
+            None => None,
+        },
+        uva: match &a.uva {
             Some(p) => Some((read(p)?, a.time)),
             None => None,
         },

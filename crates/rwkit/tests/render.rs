@@ -160,3 +160,72 @@ fn render_bad_arguments_fail_with_one_line() {
     }
     assert!(!out.exists(), "no output written on error");
 }
+
+/// `--uva`: the tunnel's UV animations (uvanim example) played to two times give different
+/// images (the texture scrolls); without `--uva` the time changes nothing.
+#[test]
+fn render_uvanim_tunnel_with_uva_animates() {
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
+    let m = root.join("rwsdk37/examples/uvanim/models");
+    let run = |name: &str, uva: bool, t: &str| {
+        let out = tmp(name);
+        let mut args = vec![
+            "render".to_string(),
+            m.join("tunnel.dff").to_str().unwrap().to_string(),
+            "--light".into(),
+            "ambient:1,1,1".into(),
+            "--time".into(),
+            t.into(),
+            "--size".into(),
+            "64x64".into(),
+            "-o".into(),
+            out.to_str().unwrap().to_string(),
+        ];
+        if uva {
+            args.push("--uva".into());
+            args.push(m.join("tunnel.uva").to_str().unwrap().to_string());
+        }
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        (rwkit(&a), out)
+    };
+    let (o, a) = run("tun_a.png", true, "0");
+    if no_gpu(&o) {
+        return;
+    }
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (o, b) = run("tun_b.png", true, "0.7");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (o, c) = run("tun_c.png", false, "0.7");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (o, d) = run("tun_d.png", false, "0");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let px = |p: &PathBuf| image::open(p).unwrap().to_rgba8().into_raw();
+    assert_ne!(px(&a), px(&b), "the UV animation moves the texture");
+    assert_eq!(px(&c), px(&d), "without --uva the time does not matter");
+}
+
+#[test]
+fn render_bad_uva_fails_with_one_line() {
+    let Some(root) = rw_corpus::root() else {
+        return;
+    };
+    let m = root.join("rwsdk37/examples/uvanim/models");
+    let bad = tmp("bad.uva");
+    std::fs::write(&bad, b"not a uv anim dictionary").unwrap();
+    let out = tmp("never.png");
+    let o = rwkit(&[
+        "render",
+        m.join("tunnel.dff").to_str().unwrap(),
+        "--uva",
+        bad.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("uva"), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(!out.exists());
+}

@@ -28,6 +28,10 @@ struct Draw {
     border: vec4<f32>,
     border_axes: vec4<u32>,
     lights: array<Light, 8>,
+    fx: vec4<u32>,         // MatFX: mode (0 normal, 1 env), UV set, fog colour (0 frame, 1 black, 2 white), env × dest alpha
+    env_x: vec4<f32>,      // env frame right, w = coefficient
+    env_y: vec4<f32>,      // env frame up
+    fx_pad: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -40,6 +44,7 @@ struct VIn {
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
     @location(3) uv: vec2<f32>,
+    @location(4) uv2: vec2<f32>,
 };
 
 struct VOut {
@@ -137,8 +142,23 @@ fn vs_main(in: VIn) -> VOut {
         let p1 = select(vec4<f32>(1.0), in.color, prelit);
         out.color = m * p1;
     }
-    let uvw = vec3<f32>(in.uv, 1.0);
+    let uvw = vec3<f32>(select(in.uv, in.uv2, draw.fx.y == 1u), 1.0);
     out.uv = vec2<f32>(dot(draw.uv0.xyz, uvw), dot(draw.uv1.xyz, uvw));
+    if draw.fx.x == 1u {
+        // MatFX env pass (spec ch22-23 §3.1.1): n' = the normal in the env frame's axes,
+        // u = 0.5·(1 + n'.x), v = 0.5 − 0.5·n'.y; lighting off, colour (1, 1, 1, coef).
+        var n = vec3<f32>(0.0);
+        if (f & NORMALS) != 0u {
+            let tn = (draw.normal * vec4<f32>(in.normal, 0.0)).xyz;
+            let len2 = dot(tn, tn);
+            if len2 > 0.0 {
+                n = tn * inverseSqrt(len2);
+            }
+        }
+        out.uv = vec2<f32>(0.5 * (1.0 + dot(n, draw.env_x.xyz)), 0.5 - 0.5 * dot(n, draw.env_y.xyz));
+        let k = draw.env_x.w;
+        out.color = select(vec4<f32>(1.0, 1.0, 1.0, k), vec4<f32>(k, k, k, 1.0), draw.fx.w != 0u);
+    }
     return out;
 }
 
@@ -194,7 +214,13 @@ fn fs_main(in: VOut) -> @location(0) vec4<f32> {
             let e = density * z;
             k = exp(-(e * e));
         }
-        c = vec4<f32>(k * c.rgb + (1.0 - k) * frame.fog_color.rgb, c.a);
+        var fog_rgb = frame.fog_color.rgb;
+        if draw.fx.z == 1u {
+            fog_rgb = vec3<f32>(0.0);
+        } else if draw.fx.z == 2u {
+            fog_rgb = vec3<f32>(1.0);
+        }
+        c = vec4<f32>(k * c.rgb + (1.0 - k) * fog_rgb, c.a);
     }
     return c;
 }

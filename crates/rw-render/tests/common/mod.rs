@@ -74,6 +74,7 @@ pub fn quad(z: f32, half: f32, geometry_flags: u32) -> DrawGeometry {
         normals: (geometry_flags & flags::NORMALS != 0).then(|| vec![Vec3::new(0.0, 0.0, -1.0); 4]),
         prelit: None,
         uvs: Some(uv.to_vec()),
+        uvs2: None,
         meshes: Vec::new(),
     };
     // Counter-clockwise on screen: top-left, bottom-left, bottom-right (y down on screen).
@@ -95,6 +96,7 @@ pub fn tri_circle(rho: f32, z: f32, geometry_flags: u32) -> DrawGeometry {
         normals: (geometry_flags & flags::NORMALS != 0).then(|| vec![Vec3::new(0.0, 0.0, -1.0); 3]),
         prelit: None,
         uvs: None,
+        uvs2: None,
         meshes: Vec::new(),
     };
     g.set_triangles([([0, 1, 2], 0)], &mut Vec::new(), "tri-circle");
@@ -110,6 +112,7 @@ pub fn atomic(geometry: DrawGeometry, material: DrawMaterial) -> DrawAtomic {
         ltm: RwMatrix::IDENTITY,
         flags: ATOMIC_RENDER,
         in_world: true,
+        matfx: false,
     }
 }
 
