@@ -393,7 +393,8 @@ fn set_texture(
 /// default-path draw; each pass of [`passes`] is a copy of it with the pass's texture, UVs,
 /// blend and states. Extra passes (bump 2, dual, env) keep the base's vertices, clip
 /// transform and culling, test depth with LessEqual and do not write it; additive ones fog
-/// towards black. Passes that need a texture on geometry without UVs are left out (bump:
+/// towards black. The effect passes blend colour only: the framebuffer's alpha stays as the
+/// clear (or what was drawn before) left it. Passes that need a texture on geometry without UVs are left out (bump:
 /// the base pass is drawn instead).
 pub(crate) fn push_passes(
     frame: &mut crate::renderer::PreparedFrame,
@@ -409,6 +410,7 @@ pub(crate) fn push_passes(
     let can_texture = g.can_texture();
     let extra = |d: &mut crate::renderer::PreparedDraw, b: (u8, u8)| {
         d.key.blend = Some(b);
+        d.key.keep_alpha = true;
         d.key.z_test = true;
         d.key.z_write = false;
     };
@@ -432,6 +434,7 @@ pub(crate) fn push_passes(
                 d.uniform.flags[1] = 0;
                 if p == FxPass::Bump1 {
                     d.key.blend = Some((blend::INV_SRC_ALPHA, blend::ZERO));
+                    d.key.keep_alpha = true;
                 } else {
                     extra(&mut d, (blend::SRC_ALPHA, blend::ONE));
                     d.uniform.fx[2] = fx_mode::FOG_BLACK;

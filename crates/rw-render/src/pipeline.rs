@@ -47,6 +47,9 @@ pub struct PipelineKey {
     pub cull: CullMode,
     /// `rwSHADEMODEFLAT`.
     pub flat: bool,
+    /// MatFX effect passes: the blend leaves the framebuffer's alpha as it is (the factors
+    /// apply to colour only).
+    pub keep_alpha: bool,
 }
 
 /// Bind group layouts, shader modules and the pipeline cache.
@@ -179,7 +182,16 @@ impl Pipelines {
                 dst_factor: blend_factor(d),
                 operation: wgpu::BlendOperation::Add,
             };
-            wgpu::BlendState { color: c, alpha: c }
+            let alpha = if key.keep_alpha {
+                wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::Zero,
+                    dst_factor: wgpu::BlendFactor::One,
+                    operation: wgpu::BlendOperation::Add,
+                }
+            } else {
+                c
+            };
+            wgpu::BlendState { color: c, alpha }
         });
         let p = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("rw default"),

@@ -257,6 +257,7 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
             z_write,
             cull: st.cull,
             flat: st.shade == ShadeMode::Flat,
+            keep_alpha: false,
         };
         let first_index = frame.indices.len() as u32;
         frame.indices.extend_from_slice(&mesh.indices);

@@ -1,7 +1,7 @@
 //! The built-in sample scene (`rwkit render --sample`): rw-core's textured cube made into a
 //! two-bone skinned clump (RpSkin + RpHAnim built in code), its upper bone swinging with time,
 //! a checker texture generated in code and an RpMatFX environment map (a sky generated in
-//! code, coefficient 0.4, camera frame), under an ambient and a directional light.
+//! code, coefficient 0.5, camera frame), under an ambient and a directional light.
 
 use std::sync::Arc;
 
@@ -27,7 +27,7 @@ fn err(e: rw_core::Error) -> RenderError {
 }
 
 /// The sample's env-map coefficient (`RpMatFXMaterialSetEnvMapCoefficient`).
-pub const ENV_COEFFICIENT: f32 = 0.4;
+pub const ENV_COEFFICIENT: f32 = 0.5;
 
 /// The skinned cube: root frame, bone 0 at the origin, bone 1 at y = 0.5 (its child); upper
 /// vertices weighted 0.75 on bone 1 and 0.25 on bone 0, lower ones on bone 0. Its material

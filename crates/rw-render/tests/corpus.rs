@@ -19,15 +19,26 @@ const MAX_BAD: usize = (SIZE * SIZE / 100) as usize;
 /// The scene of corpus file `rel` with its folder and `textures/` as the image path, framed
 /// like `rwkit render --camera auto` with the viewer lights. `None` without a corpus.
 fn corpus_scene(rel: &str, txd: Option<&str>, anim: Option<(&str, f32)>) -> Option<Scene> {
-    corpus_scene_uva(rel, txd, anim, None)
+    corpus_scene_edit(rel, txd, anim, None, None)
 }
 
-/// [`corpus_scene`] with a `.uva` dictionary played to a time.
 fn corpus_scene_uva(
     rel: &str,
     txd: Option<&str>,
     anim: Option<(&str, f32)>,
     uva: Option<(&str, f32)>,
+) -> Option<Scene> {
+    corpus_scene_edit(rel, txd, anim, uva, None)
+}
+
+/// [`corpus_scene`] with a `.uva` dictionary played to a time, and the file edited by `edit`
+/// (read with the loader's engine, edited, written back) before it is loaded.
+fn corpus_scene_edit(
+    rel: &str,
+    txd: Option<&str>,
+    anim: Option<(&str, f32)>,
+    uva: Option<(&str, f32)>,
+    edit: Option<&dyn Fn(&mut rw_core::RwFile)>,
 ) -> Option<Scene> {
     let root = rw_corpus::root()?;
     let path = root.join(rel);
@@ -38,8 +49,14 @@ fn corpus_scene_uva(
         anim: anim.map(|(a, t)| (rw_corpus::read(&root, a), t)),
         uva: uva.map(|(a, t)| (rw_corpus::read(&root, a), t)),
     };
-    let mut s =
-        load_scene(&rw_corpus::read(&root, rel), &opts).unwrap_or_else(|e| panic!("{rel}: {e}"));
+    let mut bytes = rw_corpus::read(&root, rel);
+    if let Some(edit) = edit {
+        let e = rw_render::load::engine().unwrap();
+        let mut f = rw_core::RwFile::read(&bytes, &e).unwrap().file;
+        edit(&mut f);
+        bytes = f.to_bytes(&e).unwrap();
+    }
+    let mut s = load_scene(&bytes, &opts).unwrap_or_else(|e| panic!("{rel}: {e}"));
     let sphere = s.bounding_sphere();
     s.camera =
         RenderCamera::framing(&sphere, Vec3::new(0.5, 0.4, 1.0), Vec3::Y, SIZE, SIZE).unwrap();
@@ -157,62 +174,121 @@ fn corpus_uvanim_tunnel_animated() {
     check("uvanim_tunnel_t1.25", &s);
 }
 
-/// A matfx1 model with its effects: the atomics have MatFX enabled and some material
-/// carries an effect, so the frame has more draws than meshes (the effect passes).
-fn matfx1(name: &str) {
-    let Some(s) = corpus_scene(
+/// A matfx1 model with an effect, as the matfx1 example sets it up at run time (the files
+/// carry no MatFX data): `RpMatFXMaterialSetEffects` + the effect's set-up on every material
+/// (textures from the example's `textures/` folder), `RpMatFXAtomicEnableEffects` on every
+/// atomic; streamed back and loaded, so the loader's MatFX path (and, for bump maps, the
+/// bumped-texture construction) runs. The frame then has more draws than meshes.
+fn matfx1(name: &str, setup: &dyn Fn(&mut rw_core::material::Material)) {
+    use rw_fx::matfx;
+    let edit = |f: &mut rw_core::RwFile| {
+        let c = f.clump_mut().unwrap();
+        for g in c.geometries_mut() {
+            for m in g.materials.materials.iter_mut() {
+                setup(m);
+            }
+        }
+        for a in &mut c.atomics {
+            matfx::atomic_enable_effects(a);
+        }
+    };
+    let Some(s) = corpus_scene_edit(
         &format!("rwsdk37/examples/matfx1/models/{name}.dff"),
         None,
         None,
+        None,
+        Some(&edit),
     ) else {
         return;
     };
-    assert!(s.atomics.iter().any(|a| a.matfx), "{name}: MatFX enabled");
+    // (goblet2's own base texture `envorgnl` is not in the example's folder.)
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("MatFX")),
+        "{name}: {:?}",
+        s.warnings
+    );
+    assert!(s.atomics.iter().all(|a| a.matfx), "{name}: MatFX enabled");
     assert!(
         s.atomics
             .iter()
-            .any(|a| a.materials.iter().any(|m| m.fx.is_some())),
-        "{name}: a material with an effect"
+            .all(|a| a.materials.iter().all(|m| m.fx.is_some())),
+        "{name}: every material has its effect"
     );
     let f = rw_render::prepare(&s).unwrap();
-    let meshes: usize = s
-        .atomics
-        .iter()
-        .map(|a| a.geometry.meshes.len())
-        .sum();
-    eprintln!("{name}: {} draws for {meshes} meshes; {:?}", f.draws.len(), s.warnings);
+    let meshes: usize = s.atomics.iter().map(|a| a.geometry.meshes.len()).sum();
+    assert!(f.draws.len() > meshes, "{name}: {} draws, {meshes} meshes", f.draws.len());
     check(&format!("matfx1_{name}"), &s);
 }
 
+fn tex(name: &str) -> rw_core::texture::Texture {
+    let mut t = rw_core::texture::Texture::new(name, rw_core::stream::LibraryId::DEFAULT);
+    t.filter_addressing = 0x1102;
+    t
+}
+
+/// bucky: bump map `ripples`, camera light, coefficient 0.77 (the seed's example value).
 #[test]
 fn corpus_matfx1_bucky_with_effects() {
-    matfx1("bucky");
+    use rw_fx::matfx;
+    matfx1("bucky", &|m| {
+        matfx::material_set_effects(m, matfx::Effects::BumpMap);
+        matfx::material_setup_bump_map(m, Some(tex("ripples")), None, 0.77).unwrap();
+    });
 }
 
+/// goblet: env map `gloss`, camera frame, coefficient 0.6.
 #[test]
 fn corpus_matfx1_goblet_with_effects() {
-    matfx1("goblet");
+    use rw_fx::matfx;
+    matfx1("goblet", &|m| {
+        matfx::material_set_effects(m, matfx::Effects::EnvMap);
+        matfx::material_setup_env_map(m, tex("gloss"), None, false, 0.6).unwrap();
+    });
 }
 
+/// goblet2: env map `specular`, coefficient 1.
 #[test]
 fn corpus_matfx1_goblet2_with_effects() {
-    matfx1("goblet2");
+    use rw_fx::matfx;
+    matfx1("goblet2", &|m| {
+        matfx::material_set_effects(m, matfx::Effects::EnvMap);
+        matfx::material_setup_env_map(m, tex("specular"), None, false, 1.0).unwrap();
+    });
 }
 
+/// torus: bump map `ripples` (0.77) then env map `gloss` (0.5): BUMPENVMAP.
 #[test]
 fn corpus_matfx1_torus_with_effects() {
-    matfx1("torus");
+    use rw_fx::matfx;
+    matfx1("torus", &|m| {
+        matfx::material_set_effects(m, matfx::Effects::BumpEnvMap);
+        matfx::material_setup_bump_map(m, Some(tex("ripples")), None, 0.77).unwrap();
+        matfx::material_setup_env_map(m, tex("gloss"), None, false, 0.5).unwrap();
+    });
 }
 
+/// sphere: dual pass `monet` multiplied over the base (DESTCOLOR, ZERO).
 #[test]
 fn corpus_matfx1_sphere_with_effects() {
-    matfx1("sphere");
+    use rw_fx::matfx;
+    matfx1("sphere", &|m| {
+        matfx::material_set_effects(m, matfx::Effects::Dual);
+        matfx::material_setup_dual_texture(m, tex("monet"), 9, 1).unwrap();
+    });
 }
 
 #[test]
 fn sample_scene_reference() {
     let s = rw_render::sample::sample_scene(0.5, SIZE, SIZE).unwrap();
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // Environment-mapped: MatFX enabled, the env texture resolved, an env pass per mesh.
+    assert!(s.atomics.iter().all(|a| a.matfx));
+    let env = s.atomics[0].materials[0].fx.as_ref().unwrap().env.clone().unwrap();
+    assert!(env.texture.is_some());
+    assert_eq!(env.coefficient, rw_render::sample::ENV_COEFFICIENT);
+    let f = rw_render::prepare(&s).unwrap();
+    assert_eq!(f.draws.len(), 2 * s.atomics[0].geometry.meshes.len());
+    assert_eq!(f.draws[1].uniform.fx[0], rw_render::material::fx_mode::ENV);
     check("sample_t0.5", &s);
     let _ = Rgba::WHITE;
 }
