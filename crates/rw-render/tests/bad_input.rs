@@ -266,3 +266,20 @@ fn material_uv_matrix_transforms_texture_coordinates() {
     s.atomics[0].materials[0] = m;
     assert_eq!(px(&render(&mut r, &s), 32, 32), [0, 0, 255, 255]);
 }
+
+/// A `.uva` that is not a UV-animation dictionary is a clear error, and so is a non-finite
+/// UV-animation time.
+#[test]
+fn bad_uva_is_an_error() {
+    let e = rw_render::load::engine().unwrap();
+    let good = rw_core::sample::cube_clump_bytes(&e).unwrap();
+    let opts = LoadOptions {
+        uva: Some((b"garbage bytes".to_vec(), 0.0)),
+        ..Default::default()
+    };
+    let err = load_scene(&good, &opts).unwrap_err().to_string();
+    assert!(err.contains("uva"), "{err}");
+    let mut list = rw_core::material::MaterialList::new(rw_core::stream::LibraryId::DEFAULT);
+    let mut w = Vec::new();
+    assert!(rw_render::load::advance_uv_anims(&mut list, f32::NAN, &mut w).is_err());
+}

@@ -217,6 +217,16 @@ fn matfx1(name: &str, setup: &dyn Fn(&mut rw_core::material::Material)) {
     let f = rw_render::prepare(&s).unwrap();
     let meshes: usize = s.atomics.iter().map(|a| a.geometry.meshes.len()).sum();
     assert!(f.draws.len() > meshes, "{name}: {} draws, {meshes} meshes", f.draws.len());
+    if name == "bucky" {
+        // The bumped textures were built by the loader and named GenBumpedTextureName(base,
+        // bump): "dai" + "ripples" → d r a i i p p l e s.
+        let names: Vec<String> = s.atomics[0]
+            .materials
+            .iter()
+            .filter_map(|m| m.fx.as_ref()?.bump.as_ref()?.bumped.as_ref().map(|t| t.name.clone()))
+            .collect();
+        assert!(names.contains(&"draiipples".to_string()), "{names:?}");
+    }
     check(&format!("matfx1_{name}"), &s);
 }
 
@@ -291,4 +301,28 @@ fn sample_scene_reference() {
     assert_eq!(f.draws[1].uniform.fx[0], rw_render::material::fx_mode::ENV);
     check("sample_t0.5", &s);
     let _ = Rgba::WHITE;
+}
+
+/// The lava world (uvanim example): its sectors have MatFX enabled in the file and its
+/// materials UV animations from `lavawrld.uva`; played to 2 s, some material's UV matrix has
+/// moved and the sectors draw through the MatFX path.
+#[test]
+fn corpus_uvanim_lava_world_sectors() {
+    let Some(s) = corpus_scene_uva(
+        "rwsdk37/examples/uvanim/models/lavawrld.bsp",
+        None,
+        None,
+        Some(("rwsdk37/examples/uvanim/models/lavawrld.uva", 2.0)),
+    ) else {
+        return;
+    };
+    let w = s.world.as_ref().unwrap();
+    assert!(w.sectors.iter().any(|x| x.matfx), "a sector with MatFX enabled");
+    assert!(w.materials.iter().any(|m| m
+        .fx
+        .as_ref()
+        .is_some_and(|f| f.base_uv != rw_render::material::UV_IDENTITY)));
+    let Some(mut r) = renderer() else { return };
+    let img = render_size(&mut r, &s, SIZE, SIZE);
+    assert!(img.pixels.chunks_exact(4).any(|p| p != [0, 0, 0, 255]));
 }

@@ -679,3 +679,52 @@ fn env_pass_fogs_black() {
     let img = render(&mut r, &s);
     assert_centre(&img, [128, 0, 0, 255], 2, "fogged env pass adds black");
 }
+
+/// The perturbed UVs of bump pass 2 on the quad, by hand (§3.1.1): t = +X, b = +Y for every
+/// vertex; light direction l = −X (frame at = +X): shift = (t·l, b·l) = (−1, 0); coef 8,
+/// width 64: uv' = uv + (−1, 0)·8/64 = uv − (0.125, 0). A point light at (0, 5, 1) (above
+/// the quad's centre, in its plane's y direction) from p1 = (0.8, 0.8, 1): l ∝ (−0.8, 4.2,
+/// 0), so the shift's u part is t·l = −0.8/|l| and its v part b·l = 4.2/|l|.
+#[test]
+fn perturbed_uvs_by_hand() {
+    use rw_render::matfx::{object_light, perturbed_uvs, ObjectLight};
+    let g = quad(1.0, 0.8, QUAD_FLAGS);
+    let cam = RwMatrix::IDENTITY;
+    let l = object_light(light_at(Vec3::X), &cam, glam::Mat4::IDENTITY);
+    assert_eq!(l, ObjectLight::Direction(-Vec3::X));
+    let uv = perturbed_uvs(&g, &g.meshes[0], l, 8.0, 1.0 / 64.0);
+    for (a, b) in uv.iter().zip(g.uvs.as_ref().unwrap()) {
+        assert!((*a - (*b - Vec2::new(0.125, 0.0))).length() < 1e-6, "{a} vs {b}");
+    }
+    let p = object_light(
+        BumpLight::Point(RwMatrix {
+            pos: Vec3::new(0.0, 5.0, 1.0),
+            ..RwMatrix::IDENTITY
+        }),
+        &cam,
+        glam::Mat4::IDENTITY,
+    );
+    let uv = perturbed_uvs(&g, &g.meshes[0], p, 1.0, 1.0);
+    let len = (0.8f32 * 0.8 + 4.2 * 4.2).sqrt();
+    // Vertex 0 (top-left, uv (0, 0)) is p1 of its first triangle [0, 3, 2].
+    assert!((uv[0] - Vec2::new(-0.8 / len, 4.2 / len)).length() < 1e-5, "{}", uv[0]);
+    // The camera default: l = −at of the camera = −Z, perpendicular to t and b: no shift.
+    let c = object_light(BumpLight::Camera, &cam, glam::Mat4::IDENTITY);
+    assert_eq!(c, ObjectLight::Direction(-Vec3::Z));
+}
+
+/// Hostile data: indices past the vertices and non-finite values leave the UVs as they are.
+#[test]
+fn perturbed_uvs_survive_bad_data() {
+    use rw_render::matfx::{perturbed_uvs, ObjectLight};
+    let mut g = quad(1.0, 0.8, QUAD_FLAGS);
+    let mut mesh = g.meshes[0].clone();
+    mesh.indices.extend_from_slice(&[0, 1, 99]);
+    let uv = perturbed_uvs(&g, &mesh, ObjectLight::Direction(Vec3::X), f32::NAN, 1.0);
+    assert_eq!(&uv, g.uvs.as_ref().unwrap());
+    g.uvs = None;
+    assert_eq!(
+        perturbed_uvs(&g, &mesh, ObjectLight::Direction(Vec3::X), 1.0, 1.0),
+        vec![Vec2::ZERO; 4]
+    );
+}
