@@ -59,11 +59,18 @@ fn matfx_at_3_bumped_content() {
     ];
     for (y, row) in alpha.iter().enumerate() {
         for (x, &a) in row.iter().enumerate() {
-            assert_eq!(l.pixel(x as u32, y as u32), Some([255, 0, 0, a]), "({x}, {y})");
+            assert_eq!(
+                l.pixel(x as u32, y as u32),
+                Some([255, 0, 0, a]),
+                "({x}, {y})"
+            );
         }
     }
     // Added to the dictionary, and reused (the same object) by a second set-up.
-    assert!(Arc::ptr_eq(dict.find_named_texture("bbausmep").unwrap(), &t));
+    assert!(Arc::ptr_eq(
+        dict.find_named_texture("bbausmep").unwrap(),
+        &t
+    ));
     let again = bumped_texture(Some(&base), &bump, Some(&mut dict)).unwrap();
     assert!(Arc::ptr_eq(&again, &t));
     assert_eq!(dict.textures().len(), 1);
@@ -77,7 +84,10 @@ fn existing_texture_of_the_bumped_name_is_reused() {
     let pre = Arc::new(tex("BBAUSMEP", &grey2(), 0x1101));
     dict.add_texture(Arc::clone(&pre));
     let t = bumped_texture(Some(&base), &bump, Some(&mut dict)).unwrap();
-    assert!(Arc::ptr_eq(&t, &pre), "the existing texture is used, not rebuilt");
+    assert!(
+        Arc::ptr_eq(&t, &pre),
+        "the existing texture is used, not rebuilt"
+    );
 }
 
 #[test]

@@ -8,8 +8,8 @@ use std::sync::Arc;
 use rw_anim::anim::{AnimRegistry, PlayableAnimation};
 use rw_anim::stdkey::HAnimInterpFrame;
 use rw_anim::{cmpkey, hanim, skin, stdkey};
-use rw_core::texture_read::TextureDictionary;
 use rw_core::material::MaterialList;
+use rw_core::texture_read::TextureDictionary;
 use rw_core::{Engine, Object, RwFile};
 use rw_fx::{matfx, uvanim};
 
@@ -65,9 +65,7 @@ pub fn load_scene(bytes: &[u8], opts: &LoadOptions) -> Result<Scene> {
     if let Some((uva, _)) = &opts.uva {
         let schema = uvanim::dict_schema(&e)
             .ok_or_else(|| RenderError::Scene("RpUVAnim is not attached".into()))?;
-        let id = schema
-            .read_uva(uva, &e)
-            .map_err(|e| scene_err("uva", e))?;
+        let id = schema.read_uva(uva, &e).map_err(|e| scene_err("uva", e))?;
         schema.set_current_dict(Some(id));
     }
     let read = RwFile::read(bytes, &e).map_err(|e| scene_err("file", e))?;

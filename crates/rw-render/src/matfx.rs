@@ -213,7 +213,8 @@ pub fn object_light(light: BumpLight, camera: &RwMatrix, ltm: Mat4) -> ObjectLig
     } else {
         Mat4::IDENTITY
     };
-    let dir = |f: &RwMatrix| ObjectLight::Direction(inv.transform_vector3(-f.at).normalize_or_zero());
+    let dir =
+        |f: &RwMatrix| ObjectLight::Direction(inv.transform_vector3(-f.at).normalize_or_zero());
     match light {
         BumpLight::Camera => dir(camera),
         BumpLight::Directional(f) => dir(&f),
@@ -291,7 +292,8 @@ pub fn from_material(
     warnings: &mut Vec<String>,
 ) -> MatFxDraw {
     let mut d = MatFxDraw::new(fx.effects);
-    let sampler_of = |t: &rw_core::texture::Texture| SamplerKey::from_filter_addressing(t.filter_addressing);
+    let sampler_of =
+        |t: &rw_core::texture::Texture| SamplerKey::from_filter_addressing(t.filter_addressing);
     if let Some(u) = fx.uv_transform() {
         d.base_uv = uv_rows(u.base);
         if fx.effects == Effects::DualUvTransform {
@@ -311,7 +313,11 @@ pub fn from_material(
         };
         d.dual = Some(DualDraw {
             texture: x.texture.as_ref().and_then(|t| src.resolve(t, warnings)),
-            sampler: x.texture.as_ref().map(sampler_of).unwrap_or_else(default_sampler),
+            sampler: x
+                .texture
+                .as_ref()
+                .map(sampler_of)
+                .unwrap_or_else(default_sampler),
             src_blend,
             dst_blend,
         });
@@ -319,7 +325,11 @@ pub fn from_material(
     if let Some(e) = fx.env_map() {
         d.env = Some(EnvDraw {
             texture: e.texture.as_ref().and_then(|t| src.resolve(t, warnings)),
-            sampler: e.texture.as_ref().map(sampler_of).unwrap_or_else(default_sampler),
+            sampler: e
+                .texture
+                .as_ref()
+                .map(sampler_of)
+                .unwrap_or_else(default_sampler),
             frame: e.frame.and_then(frame_ltm).map(|(m, _)| m),
             coefficient: e.coefficient,
             frame_buffer_alpha: e.use_frame_buffer_alpha,
@@ -480,9 +490,7 @@ pub(crate) fn push_passes(
             FxPass::Env => {
                 let Some(e) = fx.env.as_ref() else { continue };
                 set_texture(&mut d, &e.texture, e.sampler);
-                let f = e
-                    .frame
-                    .unwrap_or_else(|| scene.camera.orthonormal_ltm().0);
+                let f = e.frame.unwrap_or_else(|| scene.camera.orthonormal_ltm().0);
                 let q = f32::from(env_coefficient_q(e.coefficient)) / 255.0;
                 let r = f.right.normalize_or_zero();
                 let u = f.up.normalize_or_zero();

@@ -272,7 +272,11 @@ pub fn prepare(scene: &Scene) -> Result<PreparedFrame> {
             sampler: mat.sampler,
             lights: lights.clone(),
         };
-        match mat.fx.as_deref().filter(|_| scene.matfx_enabled(unit.source)) {
+        match mat
+            .fx
+            .as_deref()
+            .filter(|_| scene.matfx_enabled(unit.source))
+        {
             None => frame.draws.push(draw),
             Some(fx) => crate::matfx::push_passes(&mut frame, scene, g, mesh, fx, draw, *world),
         }

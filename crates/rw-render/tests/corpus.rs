@@ -216,14 +216,25 @@ fn matfx1(name: &str, setup: &dyn Fn(&mut rw_core::material::Material)) {
     );
     let f = rw_render::prepare(&s).unwrap();
     let meshes: usize = s.atomics.iter().map(|a| a.geometry.meshes.len()).sum();
-    assert!(f.draws.len() > meshes, "{name}: {} draws, {meshes} meshes", f.draws.len());
+    assert!(
+        f.draws.len() > meshes,
+        "{name}: {} draws, {meshes} meshes",
+        f.draws.len()
+    );
     if name == "bucky" {
         // The bumped textures were built by the loader and named GenBumpedTextureName(base,
         // bump): "dai" + "ripples" → d r a i i p p l e s.
         let names: Vec<String> = s.atomics[0]
             .materials
             .iter()
-            .filter_map(|m| m.fx.as_ref()?.bump.as_ref()?.bumped.as_ref().map(|t| t.name.clone()))
+            .filter_map(|m| {
+                m.fx.as_ref()?
+                    .bump
+                    .as_ref()?
+                    .bumped
+                    .as_ref()
+                    .map(|t| t.name.clone())
+            })
             .collect();
         assert!(names.contains(&"draiipples".to_string()), "{names:?}");
     }
@@ -293,7 +304,13 @@ fn sample_scene_reference() {
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     // Environment-mapped: MatFX enabled, the env texture resolved, an env pass per mesh.
     assert!(s.atomics.iter().all(|a| a.matfx));
-    let env = s.atomics[0].materials[0].fx.as_ref().unwrap().env.clone().unwrap();
+    let env = s.atomics[0].materials[0]
+        .fx
+        .as_ref()
+        .unwrap()
+        .env
+        .clone()
+        .unwrap();
     assert!(env.texture.is_some());
     assert_eq!(env.coefficient, rw_render::sample::ENV_COEFFICIENT);
     let f = rw_render::prepare(&s).unwrap();
@@ -317,7 +334,10 @@ fn corpus_uvanim_lava_world_sectors() {
         return;
     };
     let w = s.world.as_ref().unwrap();
-    assert!(w.sectors.iter().any(|x| x.matfx), "a sector with MatFX enabled");
+    assert!(
+        w.sectors.iter().any(|x| x.matfx),
+        "a sector with MatFX enabled"
+    );
     assert!(w.materials.iter().any(|m| m
         .fx
         .as_ref()

@@ -146,9 +146,15 @@ fn matfx_at_6_enable_gating() {
         return;
     };
     let off = draw(sphere(SPHERE_FLAGS), m.clone(), false).unwrap();
-    assert_eq!(off.pixels, plain.pixels, "effects not enabled: the plain render");
+    assert_eq!(
+        off.pixels, plain.pixels,
+        "effects not enabled: the plain render"
+    );
     let on = draw(sphere(SPHERE_FLAGS), m, true).unwrap();
-    assert_ne!(on.pixels, plain.pixels, "effects enabled: the env map shows");
+    assert_ne!(
+        on.pixels, plain.pixels,
+        "effects enabled: the env map shows"
+    );
     assert_centre(&on, [255, 255, 255, 255], 2, "white env on black, coef 1");
 }
 
@@ -187,7 +193,11 @@ fn matfx_at_7_env_coefficients() {
         assert!((f32::from(*c) - 127.5).abs() <= 3.0, "coef 0.5: {p:?}");
     }
     assert_eq!(env_coefficient_q(0.5), 127);
-    assert_eq!(env_coefficient_q(1.5), 255, "clamped before quantising (§8 item 6)");
+    assert_eq!(
+        env_coefficient_q(1.5),
+        255,
+        "clamped before quantising (§8 item 6)"
+    );
 }
 
 /// §7 test 7 (centre texel): the sphere point facing the camera has n = (0, 0, −1), so
@@ -211,7 +221,14 @@ fn matfx_at_7_env_centre_texel_at_sphere_centre() {
         return;
     };
     assert_centre(&img, [255, 0, 0, 255], 2, "env centre at the sphere centre");
-    assert_px(&img, 48, 32, [255, 255, 255, 255], 2, "off-centre: white env");
+    assert_px(
+        &img,
+        48,
+        32,
+        [255, 255, 255, 255],
+        2,
+        "off-centre: white env",
+    );
 }
 
 /// §7 test 8: a quadrant env map (u < ½, v < ½ red; u ≥ ½, v < ½ green; u < ½, v ≥ ½ blue;
@@ -386,14 +403,22 @@ fn matfx_at_9_flat_bump_and_coef_0_equal_plain() {
         true,
     )
     .unwrap();
-    assert!(max_diff(&f, &plain) <= 2, "flat bump: {}", max_diff(&f, &plain));
+    assert!(
+        max_diff(&f, &plain) <= 2,
+        "flat bump: {}",
+        max_diff(&f, &plain)
+    );
     let c0 = draw(
         quad(1.0, 0.8, QUAD_FLAGS),
         bump_material(&ramp(), light_at(Vec3::X), 0.0),
         true,
     )
     .unwrap();
-    assert!(max_diff(&c0, &plain) <= 2, "coef 0: {}", max_diff(&c0, &plain));
+    assert!(
+        max_diff(&c0, &plain) <= 2,
+        "coef 0: {}",
+        max_diff(&c0, &plain)
+    );
 }
 
 /// §7 test 9, ramp (height = u): for both quad triangles t = normalize((p2−p1)(v3−v1) −
@@ -473,7 +498,10 @@ fn matfx_at_11_dual_blend_pairs() {
     let white = || textured(solid([255; 4]));
     let Some(mul) = draw(
         quad(1.0, 0.8, QUAD_FLAGS),
-        with_fx(white(), dual_fx(Effects::Dual, solid([128, 128, 128, 255]), 1, 3)),
+        with_fx(
+            white(),
+            dual_fx(Effects::Dual, solid([128, 128, 128, 255]), 1, 3),
+        ),
         true,
     ) else {
         return;
@@ -481,7 +509,10 @@ fn matfx_at_11_dual_blend_pairs() {
     assert_centre(&mul, [128, 128, 128, 255], 2, "(ZERO, SRCCOLOR)");
     let decal = draw(
         quad(1.0, 0.8, QUAD_FLAGS),
-        with_fx(white(), dual_fx(Effects::Dual, solid([128, 128, 128, 0]), 5, 6)),
+        with_fx(
+            white(),
+            dual_fx(Effects::Dual, solid([128, 128, 128, 0]), 5, 6),
+        ),
         true,
     )
     .unwrap();
@@ -642,7 +673,11 @@ fn pass_lists() {
     assert_eq!(passes(&env0), [FxPass::Base], "q = 0");
     let mut be = MatFxDraw::new(Effects::BumpEnvMap);
     be.env = env.env.clone();
-    assert_eq!(passes(&be), [FxPass::Base, FxPass::Env], "no bumped texture");
+    assert_eq!(
+        passes(&be),
+        [FxPass::Base, FxPass::Env],
+        "no bumped texture"
+    );
     be.bump = Some(BumpDraw {
         bumped: Some(solid([1; 4])),
         sampler: LINEAR,
@@ -655,7 +690,10 @@ fn pass_lists() {
         [FxPass::Bump1, FxPass::Bump2, FxPass::Env],
         "BUMPENVMAP: bump passes then env"
     );
-    assert_eq!(passes(&MatFxDraw::new(Effects::UvTransform)), [FxPass::Base]);
+    assert_eq!(
+        passes(&MatFxDraw::new(Effects::UvTransform)),
+        [FxPass::Base]
+    );
 }
 
 /// Additive passes fog towards black (rendering §4.7, §6): exponential fog of density 10 at
@@ -694,7 +732,10 @@ fn perturbed_uvs_by_hand() {
     assert_eq!(l, ObjectLight::Direction(-Vec3::X));
     let uv = perturbed_uvs(&g, &g.meshes[0], l, 8.0, 1.0 / 64.0);
     for (a, b) in uv.iter().zip(g.uvs.as_ref().unwrap()) {
-        assert!((*a - (*b - Vec2::new(0.125, 0.0))).length() < 1e-6, "{a} vs {b}");
+        assert!(
+            (*a - (*b - Vec2::new(0.125, 0.0))).length() < 1e-6,
+            "{a} vs {b}"
+        );
     }
     let p = object_light(
         BumpLight::Point(RwMatrix {
@@ -707,7 +748,11 @@ fn perturbed_uvs_by_hand() {
     let uv = perturbed_uvs(&g, &g.meshes[0], p, 1.0, 1.0);
     let len = (0.8f32 * 0.8 + 4.2 * 4.2).sqrt();
     // Vertex 0 (top-left, uv (0, 0)) is p1 of its first triangle [0, 3, 2].
-    assert!((uv[0] - Vec2::new(-0.8 / len, 4.2 / len)).length() < 1e-5, "{}", uv[0]);
+    assert!(
+        (uv[0] - Vec2::new(-0.8 / len, 4.2 / len)).length() < 1e-5,
+        "{}",
+        uv[0]
+    );
     // The camera default: l = −at of the camera = −Z, perpendicular to t and b: no shift.
     let c = object_light(BumpLight::Camera, &cam, glam::Mat4::IDENTITY);
     assert_eq!(c, ObjectLight::Direction(-Vec3::Z));
