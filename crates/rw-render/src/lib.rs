@@ -7,8 +7,8 @@
 //! rw-anim), GPU draws: headless on wgpu's Vulkan backend (Mesa lavapipe in CI) or into a
 //! window ([`present`]).
 //!
-//! One module per concern: [`camera`], [`light`], [`material`], [`texture`], [`state`],
-//! [`pipeline`], [`scene`], [`skin`], [`renderer`], [`present`].
+//! One module per concern: [`camera`], [`light`], [`material`], [`matfx`], [`texture`],
+//! [`state`], [`pipeline`], [`scene`], [`skin`], [`renderer`], [`present`].
 
 #![warn(missing_docs)]
 
@@ -18,6 +18,7 @@ pub mod error;
 pub mod light;
 pub mod load;
 pub mod material;
+pub mod matfx;
 pub mod pipeline;
 pub mod present;
 pub mod renderer;

@@ -18,7 +18,7 @@ pub struct SceneArgs {
     /// The clump (.dff) or world (.bsp) to draw (omit with --sample).
     #[arg(required_unless_present = "sample")]
     pub file: Option<PathBuf>,
-    /// Draw the built-in sample (a skinned, animated, textured cube) instead of a file.
+    /// Draw the built-in sample (a skinned, animated, environment-mapped cube) instead of a file.
     #[arg(long, conflicts_with = "file")]
     pub sample: bool,
     /// A texture dictionary (.txd) to take textures from.
@@ -33,12 +33,17 @@ pub struct SceneArgs {
     /// A DMorph animation (.dma) to play on the clump's delta-morph atomics.
     #[arg(long)]
     pub dma: Option<PathBuf>,
+    /// A UV-animation dictionary (.uva): materials with RpUVAnim data play their animations
+    /// to --time (their matrices drive the RpMatFX UV transform).
+    #[arg(long)]
+    pub uva: Option<PathBuf>,
     /// Give geometries with several morph targets and no interpolators the SDK morph
     /// example's interpolators (0→1→0→2→0…), so they morph.
     #[arg(long)]
     pub morph_example: bool,
     /// The time in seconds every animation is played to: the HAnim animation (wrapping into
-    /// its duration), morph interpolators and the DMorph animation (≥ 0 for these).
+    /// its duration), UV animations, morph interpolators and the DMorph animation (≥ 0 for
+    /// morphs).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub time: f32,
     /// A light, repeatable: `ambient:R,G,B`, `directional:DX,DY,DZ:R,G,B` (the direction the
@@ -143,6 +148,7 @@ fn load_options(a: &SceneArgs, file: &Path) -> Result<LoadOptions, String> {
         },
         anim: a.anim.as_deref().map(read).transpose()?,
         dma: a.dma.as_deref().map(read).transpose()?,
+        uva: a.uva.as_deref().map(read).transpose()?,
         morph_example: a.morph_example,
         time: a.time,
     })
