@@ -13,7 +13,17 @@ use criterion::{Criterion, Throughput};
 use glam::{Affine3A, Quat, Vec3};
 use rw_anim::skin::{pack_indices, BonePalette, MatrixWeights, SkinningJob};
 
+/// The issue's job size; `SKIN_BENCH_VERTICES` overrides it (e.g. 16384 to measure the
+/// kernel in cache).
 const VERTICES: usize = 1 << 20;
+
+fn vertices() -> usize {
+    std::env::var("SKIN_BENCH_VERTICES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or(VERTICES)
+}
 const BONES: usize = 64;
 
 /// A small deterministic generator (xorshift), so every run skins the same data.
@@ -42,7 +52,7 @@ struct Data {
     normals: Vec<Vec3>,
 }
 
-fn data() -> Data {
+fn data(vertices: usize) -> Data {
     let mut r = Rng(0x9E37_79B9_7F4A_7C15);
     let bones: Vec<Affine3A> = (0..BONES)
         .map(|_| {
@@ -53,11 +63,11 @@ fn data() -> Data {
             )
         })
         .collect();
-    let mut weights = Vec::with_capacity(VERTICES);
-    let mut indices = Vec::with_capacity(VERTICES);
-    let mut positions = Vec::with_capacity(VERTICES);
-    let mut normals = Vec::with_capacity(VERTICES);
-    for _ in 0..VERTICES {
+    let mut weights = Vec::with_capacity(vertices);
+    let mut indices = Vec::with_capacity(vertices);
+    let mut positions = Vec::with_capacity(vertices);
+    let mut normals = Vec::with_capacity(vertices);
+    for _ in 0..vertices {
         let mut w = [
             0.1 + r.unit(),
             0.1 + r.unit(),
@@ -106,9 +116,10 @@ fn best(runs: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn main() {
-    let d = data();
-    let mut op = vec![Vec3::ZERO; VERTICES];
-    let mut on = vec![Vec3::ZERO; VERTICES];
+    let n = vertices();
+    let d = data(n);
+    let mut op = vec![Vec3::ZERO; n];
+    let mut on = vec![Vec3::ZERO; n];
 
     let mut c = Criterion::default()
         .configure_from_args()
@@ -116,7 +127,7 @@ fn main() {
         .measurement_time(Duration::from_secs(4))
         .sample_size(20);
     let mut g = c.benchmark_group("skinning 1M vertices, 4 weights, 64 bones");
-    g.throughput(Throughput::Elements(VERTICES as u64));
+    g.throughput(Throughput::Elements(n as u64));
     g.bench_function("SkinningJob::run", |b| {
         b.iter(|| job(&d, &mut op, &mut on).run().unwrap());
         black_box(&op);
@@ -133,10 +144,11 @@ fn main() {
     c.final_summary();
 
     // The ratio, from one more timing of each in this run.
-    let fast = best(15, || job(&d, &mut op, &mut on).run().unwrap());
-    let portable = best(15, || job(&d, &mut op, &mut on).run_portable().unwrap());
-    let scalar = best(15, || job(&d, &mut op, &mut on).run_scalar().unwrap());
-    let mvs = |s: f64| VERTICES as f64 / s / 1e6;
+    let runs = (15 * VERTICES / n).clamp(15, 2000);
+    let fast = best(runs, || job(&d, &mut op, &mut on).run().unwrap());
+    let portable = best(runs, || job(&d, &mut op, &mut on).run_portable().unwrap());
+    let scalar = best(runs, || job(&d, &mut op, &mut on).run_scalar().unwrap());
+    let mvs = |s: f64| n as f64 / s / 1e6;
     println!(
         "skinning summary: run {:.1} M vertices/s, run_portable {:.1} M vertices/s, run_scalar \
          {:.1} M vertices/s; run/scalar {:.2}x, run/portable {:.2}x (target >= 166 M \

@@ -42,10 +42,147 @@ pub(super) fn available() -> bool {
     is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
 }
 
-/// Skins `positions` (and `normals` when `with_normals`; they are then as long as the
+/// Jobs of at least this many vertices take [`kernel_stream`] (non-temporal stores): their
+/// outputs (≥ 768 KiB each) and inputs together are well past a core's 2 MiB L2 cache.
+pub(super) const STREAM_MIN: usize = 1 << 16;
+
+/// Skins `positions` (and `normals` when not empty; they are then as long as the
 /// positions, as are the outputs) and returns one past the highest bone index used (0 if
-/// none). The caller has checked [`available`] and the lengths.
+/// none). The caller has checked [`available`] and the lengths. Large jobs
+/// ([`STREAM_MIN`]) write their outputs with non-temporal stores.
 pub(super) fn skin(
+    pal: &Palette,
+    weights: &[MatrixWeights],
+    indices: &[u32],
+    positions: &[V3d],
+    normals: &[V3d],
+    out_positions: &mut [V3d],
+    out_normals: &mut [V3d],
+) -> u32 {
+    let stream = positions.len() >= STREAM_MIN;
+    skin_with(
+        pal,
+        weights,
+        indices,
+        positions,
+        normals,
+        out_positions,
+        out_normals,
+        stream,
+    )
+}
+
+/// `s[r]`, or `s` itself when it is empty (absent normals).
+fn part<T>(s: &[T], r: std::ops::Range<usize>) -> &[T] {
+    if s.is_empty() {
+        s
+    } else {
+        &s[r]
+    }
+}
+
+/// `s[r]`, or `s` itself when it is empty (absent normals).
+fn part_mut<T>(s: &mut [T], r: std::ops::Range<usize>) -> &mut [T] {
+    if s.is_empty() {
+        s
+    } else {
+        &mut s[r]
+    }
+}
+
+/// [`skin`], with the streaming kernel when `stream` (and the two outputs' addresses agree
+/// modulo 16, so that one head brings both to 16-byte alignment): a head of up to three
+/// vertices and a tail of up to three go through the ordinary kernel, the whole groups of
+/// four between them through [`kernel_stream`].
+#[allow(clippy::too_many_arguments)]
+pub(super) fn skin_with(
+    pal: &Palette,
+    weights: &[MatrixWeights],
+    indices: &[u32],
+    positions: &[V3d],
+    normals: &[V3d],
+    out_positions: &mut [V3d],
+    out_normals: &mut [V3d],
+    stream: bool,
+) -> u32 {
+    let n = positions.len();
+    let with_normals = !normals.is_empty();
+    let a = out_positions.as_ptr() as usize;
+    let phase_ok = !with_normals || (out_normals.as_ptr() as usize) % 16 == a % 16;
+    // The number of leading vertices after which the outputs are 16-byte aligned (12·h ≡
+    // −a mod 16; `a` is a multiple of 4, as `V3d` is 4-byte aligned).
+    let head = (0..GROUP).find(|h| (a + 12 * h) % 16 == 0);
+    if let (true, true, Some(head)) = (stream, phase_ok, head) {
+        if n >= head + GROUP {
+            let groups = (n - head) / GROUP;
+            let end = head + groups * GROUP;
+            assert!(
+                weights.len() == n
+                    && indices.len() == n
+                    && out_positions.len() == n
+                    && (!with_normals || (normals.len() == n && out_normals.len() == n)),
+                "skinning kernel: array lengths differ"
+            );
+            let mut top = skin_plain(
+                pal,
+                &weights[..head],
+                &indices[..head],
+                &positions[..head],
+                part(normals, 0..head),
+                &mut out_positions[..head],
+                part_mut(out_normals, 0..head),
+            );
+            debug_assert!(available());
+            // SAFETY: `available()` holds (the caller's contract); every pointer covers
+            // elements `head .. end` (the lengths were checked above), and the outputs at
+            // `head` are 16-byte aligned (`head` was chosen so for the positions, and the
+            // normals share their address modulo 16).
+            let body = unsafe {
+                kernel_stream(
+                    pal,
+                    weights.as_ptr().add(head),
+                    indices.as_ptr().add(head),
+                    positions.as_ptr().add(head),
+                    if with_normals {
+                        normals.as_ptr().add(head)
+                    } else {
+                        positions.as_ptr().add(head)
+                    },
+                    out_positions.as_mut_ptr().add(head),
+                    if with_normals {
+                        out_normals.as_mut_ptr().add(head)
+                    } else {
+                        std::ptr::null_mut()
+                    },
+                    groups,
+                )
+            };
+            top = top.max(body);
+            let tail = skin_plain(
+                pal,
+                &weights[end..],
+                &indices[end..],
+                &positions[end..],
+                part(normals, end..n),
+                &mut out_positions[end..],
+                part_mut(out_normals, end..n),
+            );
+            return top.max(tail);
+        }
+    }
+    skin_plain(
+        pal,
+        weights,
+        indices,
+        positions,
+        normals,
+        out_positions,
+        out_normals,
+    )
+}
+
+/// [`skin`] with the ordinary (cached, 16-byte overlapping) stores.
+fn skin_plain(
     pal: &Palette,
     weights: &[MatrixWeights],
     indices: &[u32],
@@ -144,6 +281,35 @@ struct State {
     any_full: bool,
 }
 
+impl State {
+    #[inline(always)]
+    unsafe fn new(pal: &Palette) -> State {
+        State {
+            base: pal.as_ptr() as *const f32,
+            zero_bone: _mm_set1_epi32(ZERO_BONE as i32),
+            one_i: _mm_set1_epi32(1),
+            top: _mm_setzero_si128(),
+            top_bytes: _mm_setzero_si128(),
+            any_full: false,
+        }
+    }
+
+    /// One past the highest bone index used (0 if none).
+    #[inline(always)]
+    unsafe fn finish(&self) -> u32 {
+        let t = _mm_max_epu32(self.top, _mm_shuffle_epi32::<0x4E>(self.top));
+        let t = _mm_max_epu32(t, _mm_shuffle_epi32::<0xB1>(t));
+        let top = _mm_cvtsi128_si32(t) as u32;
+        if self.any_full {
+            let bytes = _mm_cvtsi128_si32(self.top_bytes) as u32;
+            let full = bytes.to_le_bytes().into_iter().max().unwrap_or(0) as u32 + 1;
+            top.max(full)
+        } else {
+            top
+        }
+    }
+}
+
 /// `vbroadcastss` from memory. Written as assembly because the compiler, which has the
 /// weights in a register already, would otherwise broadcast from that register with a
 /// shuffle each, on the port the rest of the kernel needs.
@@ -186,8 +352,8 @@ unsafe fn blend4(m: [*const f32; 4], w: [__m256; 4]) -> (__m256, __m256) {
     (_mm256_add_ps(a01, a23), _mm256_add_ps(b01, b23))
 }
 
-/// One vertex: blends its bone matrices, stores its skinned position and returns the
-/// unnormalised normal (`n·M₃ₓ₃`, lane 3 zero).
+/// One vertex: blends its bone matrices, stores its skinned position (16 bytes at `op`) and
+/// returns the unnormalised normal (`n·M₃ₓ₃`, lane 3 zero).
 #[inline(always)]
 unsafe fn vertex(
     s: &mut State,
@@ -197,6 +363,21 @@ unsafe fn vertex(
     pn: *const V3d,
     op: *mut V3d,
 ) -> __m128 {
+    let (r, n) = vertex_rows(s, w, idx, pp, pn);
+    _mm_storeu_ps(op as *mut f32, r);
+    n
+}
+
+/// One vertex: blends its bone matrices and returns its skinned position (lane 3 holds the
+/// blended translation's padding, zero) and unnormalised normal (`n·M₃ₓ₃`, lane 3 zero).
+#[inline(always)]
+unsafe fn vertex_rows(
+    s: &mut State,
+    w: *const MatrixWeights,
+    idx: *const u32,
+    pp: *const V3d,
+    pn: *const V3d,
+) -> (__m128, __m128) {
     let wv = _mm_loadu_ps(w as *const f32);
     let nonzero = _mm_movemask_ps(_mm_cmpneq_ps(wv, _mm_setzero_ps()));
     let (a, b) = if nonzero == 0xF {
@@ -253,10 +434,9 @@ unsafe fn vertex(
     let r = _mm_fmadd_ps(bc(&p.x), right, pos);
     let r = _mm_fmadd_ps(bc(&p.y), up, r);
     let r = _mm_fmadd_ps(bc(&p.z), at, r);
-    _mm_storeu_ps(op as *mut f32, r);
     let nn = _mm_mul_ps(bc(&n.x), right);
     let nn = _mm_fmadd_ps(bc(&n.y), up, nn);
-    _mm_fmadd_ps(bc(&n.z), at, nn)
+    (r, _mm_fmadd_ps(bc(&n.z), at, nn))
 }
 
 /// `n · inv`, zero where `ok` is clear (glam's `normalize_or_zero`: zero where
@@ -270,6 +450,22 @@ unsafe fn normalised(n: __m128, inv: __m128, ok: __m128) -> __m128 {
 /// `on` (16-byte stores, in order).
 #[inline(always)]
 unsafe fn normalise_group(on: *mut V3d, n: [__m128; 4]) {
+    let (x, y, z) = normalise_rows(n);
+    let xy0 = _mm_unpacklo_ps(x, y); // x0 y0 x1 y1
+    let xy1 = _mm_unpackhi_ps(x, y); // x2 y2 x3 y3
+    let z0 = _mm_unpacklo_ps(z, _mm_setzero_ps()); // z0 0 z1 0
+    let z1 = _mm_unpackhi_ps(z, _mm_setzero_ps()); // z2 0 z3 0
+    let st = |k: usize, x: __m128| _mm_storeu_ps(on.add(k) as *mut f32, x);
+    st(0, _mm_movelh_ps(xy0, z0));
+    st(1, _mm_movehl_ps(z0, xy0));
+    st(2, _mm_movelh_ps(xy1, z1));
+    st(3, _mm_movehl_ps(z1, xy1));
+}
+
+/// Normalises four unnormalised normals (as glam's `normalize_or_zero`) and returns them as
+/// x, y, z rows.
+#[inline(always)]
+unsafe fn normalise_rows(n: [__m128; 4]) -> (__m128, __m128, __m128) {
     let [n0, n1, n2, n3] = n;
     // The four normals as x, y, z rows; 1/√(n·n) for the four at once; back.
     let t0 = _mm_unpacklo_ps(n0, n1); // x0 x1 y0 y1
@@ -285,20 +481,55 @@ unsafe fn normalise_group(on: *mut V3d, n: [__m128; 4]) {
         _mm_cmplt_ps(_mm_setzero_ps(), inv),
         _mm_cmplt_ps(inv, _mm_set1_ps(f32::INFINITY)),
     );
-    let (x, y, z) = (
+    (
         _mm_and_ps(_mm_mul_ps(x, inv), ok),
         _mm_and_ps(_mm_mul_ps(y, inv), ok),
         _mm_and_ps(_mm_mul_ps(z, inv), ok),
+    )
+}
+
+/// `_MM_SHUFFLE(d, c, b, a)`: lanes `a, b` of the first operand, `c, d` of the second.
+const fn sh(a: i32, b: i32, c: i32, d: i32) -> i32 {
+    a | (b << 2) | (c << 4) | (d << 6)
+}
+
+/// Four vectors (lane 3 ignored) as twelve packed floats in three blocks:
+/// `x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3`.
+#[inline(always)]
+unsafe fn pack_vectors(r: [__m128; 4]) -> [__m128; 3] {
+    let [r0, r1, r2, r3] = r;
+    let v0 = _mm_blend_ps::<0b1000>(r0, _mm_shuffle_ps::<0>(r1, r1));
+    let v1 = _mm_shuffle_ps::<{ sh(1, 2, 0, 1) }>(r1, r2);
+    let v2 = _mm_blend_ps::<0b0001>(
+        _mm_shuffle_ps::<{ sh(0, 0, 1, 2) }>(r3, r3),
+        _mm_movehl_ps(r2, r2),
     );
+    [v0, v1, v2]
+}
+
+/// Four vectors given as x, y, z rows, packed as [`pack_vectors`] packs them.
+#[inline(always)]
+unsafe fn pack_rows(x: __m128, y: __m128, z: __m128) -> [__m128; 3] {
     let xy0 = _mm_unpacklo_ps(x, y); // x0 y0 x1 y1
     let xy1 = _mm_unpackhi_ps(x, y); // x2 y2 x3 y3
-    let z0 = _mm_unpacklo_ps(z, _mm_setzero_ps()); // z0 0 z1 0
-    let z1 = _mm_unpackhi_ps(z, _mm_setzero_ps()); // z2 0 z3 0
-    let st = |k: usize, x: __m128| _mm_storeu_ps(on.add(k) as *mut f32, x);
-    st(0, _mm_movelh_ps(xy0, z0));
-    st(1, _mm_movehl_ps(z0, xy0));
-    st(2, _mm_movelh_ps(xy1, z1));
-    st(3, _mm_movehl_ps(z1, xy1));
+    let zx = _mm_shuffle_ps::<{ sh(0, 0, 1, 1) }>(z, x); // z0 z0 x1 x1
+    let yz = _mm_shuffle_ps::<{ sh(1, 1, 1, 1) }>(y, z); // y1 y1 z1 z1
+    let zx3 = _mm_shuffle_ps::<{ sh(2, 2, 2, 2) }>(z, xy1); // z2 z2 x3 x3
+    let yz3 = _mm_shuffle_ps::<{ sh(3, 3, 3, 3) }>(xy1, z); // y3 y3 z3 z3
+    [
+        _mm_shuffle_ps::<{ sh(0, 1, 0, 2) }>(xy0, zx),
+        _mm_shuffle_ps::<{ sh(0, 2, 0, 1) }>(yz, xy1),
+        _mm_shuffle_ps::<{ sh(0, 2, 0, 2) }>(zx3, yz3),
+    ]
+}
+
+/// Non-temporal stores of three 16-byte blocks at `dst` (16-byte aligned).
+#[inline(always)]
+unsafe fn stream3(dst: *mut V3d, v: [__m128; 3]) {
+    let d = dst as *mut f32;
+    _mm_stream_ps(d, v[0]);
+    _mm_stream_ps(d.add(4), v[1]);
+    _mm_stream_ps(d.add(8), v[2]);
 }
 
 /// The loop over `count` vertices. `pn` holds the normals (or anything readable when
@@ -316,14 +547,7 @@ unsafe fn kernel(
     on: *mut V3d,
     count: usize,
 ) -> u32 {
-    let mut c = State {
-        base: pal.as_ptr() as *const f32,
-        zero_bone: _mm_set1_epi32(ZERO_BONE as i32),
-        one_i: _mm_set1_epi32(1),
-        top: _mm_setzero_si128(),
-        top_bytes: _mm_setzero_si128(),
-        any_full: false,
-    };
+    let mut c = State::new(pal);
     let one = _mm_set1_ps(1.0);
     let inf = _mm_set1_ps(f32::INFINITY);
     let mut i = 0;
@@ -370,14 +594,73 @@ unsafe fn kernel(
         }
         i += 1;
     }
-    let t = _mm_max_epu32(c.top, _mm_shuffle_epi32::<0x4E>(c.top));
-    let t = _mm_max_epu32(t, _mm_shuffle_epi32::<0xB1>(t));
-    let top = _mm_cvtsi128_si32(t) as u32;
-    if c.any_full {
-        let bytes = _mm_cvtsi128_si32(c.top_bytes) as u32;
-        let full = bytes.to_le_bytes().into_iter().max().unwrap_or(0) as u32 + 1;
-        top.max(full)
-    } else {
-        top
+    c.finish()
+}
+
+/// How far ahead of the vertex being skinned [`kernel_stream`] prefetches its inputs, in
+/// vertices.
+const PREFETCH: usize = 64;
+
+/// Prefetches the cache line holding `p` (a hint: never faults, so `p` may be past the end).
+#[inline(always)]
+unsafe fn prefetch<T>(p: *const T) {
+    _mm_prefetch::<_MM_HINT_T0>(p as *const i8);
+}
+
+/// The loop of [`kernel`] over `groups` groups of four vertices, for jobs larger than the
+/// caches: it prefetches its inputs and writes its outputs with non-temporal stores (four
+/// 12-byte vectors are three aligned 16-byte blocks), so the output lines are not read for
+/// ownership first. `op` and `on` (when not null; `pn` is then anything readable) must be
+/// 16-byte aligned; every pointer must be valid for `4 × groups` elements.
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel_stream(
+    pal: &Palette,
+    w: *const MatrixWeights,
+    idx: *const u32,
+    pp: *const V3d,
+    pn: *const V3d,
+    op: *mut V3d,
+    on: *mut V3d,
+    groups: usize,
+) -> u32 {
+    let mut c = State::new(pal);
+    let mut pending: Option<(usize, [__m128; 4])> = None;
+    for g in 0..groups {
+        let i = g * GROUP;
+        if PREFETCH > 0 {
+            let a = i + PREFETCH;
+            prefetch(w.wrapping_add(a));
+            prefetch(pp.wrapping_add(a));
+            if !on.is_null() {
+                prefetch(pn.wrapping_add(a));
+            }
+            if g % 4 == 0 {
+                prefetch(idx.wrapping_add(a));
+            }
+        }
+        let mut v =
+            |k: usize| vertex_rows(&mut c, w.add(i + k), idx.add(i + k), pp.add(i + k), pn.add(i + k));
+        let (p0, n0) = v(0);
+        let (p1, n1) = v(1);
+        let (p2, n2) = v(2);
+        let (p3, n3) = v(3);
+        stream3(op.add(i), pack_vectors([p0, p1, p2, p3]));
+        if !on.is_null() {
+            // Pipelined as in `kernel`: the previous group's normals are normalised now.
+            if let Some((j, n)) = pending {
+                let (x, y, z) = normalise_rows(n);
+                stream3(on.add(j), pack_rows(x, y, z));
+            }
+            pending = Some((i, [n0, n1, n2, n3]));
+        }
     }
+    if let Some((j, n)) = pending {
+        let (x, y, z) = normalise_rows(n);
+        stream3(on.add(j), pack_rows(x, y, z));
+    }
+    // Non-temporal stores are weakly ordered: make them visible before anything that
+    // follows (another thread's read after a release, say).
+    _mm_sfence();
+    c.finish()
 }
