@@ -1322,3 +1322,91 @@ fn ignored_slots_cannot_leak_into_the_result() {
         assert!(!ok, "bone 2 of a 2-bone palette is used");
     }
 }
+
+/// Jobs large enough for `run`'s streaming stores (65 536 vertices and more) agree with the
+/// portable path and the scalar reference, with the outputs at every 4-byte offset modulo 16
+/// (the kernel aligns them with a head of 0–3 vertices, or falls back when the two outputs'
+/// offsets differ), a vertex count that is not a multiple of four, and mixed weight counts.
+#[test]
+fn large_jobs_match_portable_and_scalar_paths() {
+    let mut r = Rng(0xFEED_FACE_CAFE_BEEF);
+    let bones: Vec<Affine3A> = (0..64)
+        .map(|_| {
+            Affine3A::from_rotation_translation(
+                Quat::from_rotation_z(r.unit() * 6.0) * Quat::from_rotation_x(r.unit() * 2.0),
+                Vec3::new(r.unit(), r.unit(), r.unit()) * 8.0 - 4.0,
+            )
+        })
+        .collect();
+    let pal = BonePalette::new(&bones).unwrap();
+    let n = (1 << 16) + 7;
+    let mut weights = Vec::with_capacity(n);
+    let mut indices = Vec::with_capacity(n);
+    for i in 0..n {
+        let k = if i % 7 == 0 { i % 5 } else { 4 };
+        let mut w = [0.0f32; 4];
+        for x in w.iter_mut().take(k) {
+            *x = 0.05 + r.unit();
+        }
+        weights.push(MatrixWeights::new(w));
+        let mut b = || (r.unit() * 63.99) as u8;
+        indices.push(pack_indices(b(), b(), b(), b()));
+    }
+    let p: Vec<V3d> = (0..n)
+        .map(|_| V3d::new(r.unit(), r.unit(), r.unit()) * 6.0 - 3.0)
+        .collect();
+    let nr: Vec<V3d> = (0..n)
+        .map(|_| V3d::new(r.unit() - 0.5, r.unit() - 0.5, r.unit()))
+        .collect();
+    let mut refs = (vec![V3d::ZERO; n], vec![V3d::ZERO; n]);
+    SkinningJob {
+        palette: &pal,
+        weights: &weights,
+        indices: &indices,
+        positions: &p,
+        normals: &nr,
+        out_positions: &mut refs.0,
+        out_normals: &mut refs.1,
+    }
+    .run_scalar()
+    .unwrap();
+    for (po, no) in [(0, 0), (1, 1), (2, 2), (3, 3), (1, 2), (0, 3)] {
+        let mut op = vec![V3d::splat(9.0); n + 4];
+        let mut on = vec![V3d::splat(9.0); n + 4];
+        let mut pp = vec![V3d::splat(9.0); n];
+        let mut pn = vec![V3d::splat(9.0); n];
+        SkinningJob {
+            palette: &pal,
+            weights: &weights,
+            indices: &indices,
+            positions: &p,
+            normals: &nr,
+            out_positions: &mut op[po..po + n],
+            out_normals: &mut on[no..no + n],
+        }
+        .run()
+        .unwrap();
+        SkinningJob {
+            palette: &pal,
+            weights: &weights,
+            indices: &indices,
+            positions: &p,
+            normals: &nr,
+            out_positions: &mut pp,
+            out_normals: &mut pn,
+        }
+        .run_portable()
+        .unwrap();
+        for i in 0..n {
+            for (a, b) in [(pp[i], refs.0[i]), (op[po + i], refs.0[i])] {
+                assert!(close(a, b, 1e-4), "offsets {po} {no} vertex {i}");
+            }
+            for (a, b) in [(pn[i], refs.1[i]), (on[no + i], refs.1[i])] {
+                assert!(close(a, b, 1e-5), "offsets {po} {no} normal {i}");
+            }
+        }
+        assert_eq!(op[..po], vec![V3d::splat(9.0); po][..]);
+        assert_eq!(op[po + n..], vec![V3d::splat(9.0); 4 - po][..]);
+        assert_eq!(on[no + n..], vec![V3d::splat(9.0); 4 - no][..]);
+    }
+}

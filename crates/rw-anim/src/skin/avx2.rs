@@ -107,68 +107,65 @@ pub(super) fn skin_with(
 ) -> u32 {
     let n = positions.len();
     let with_normals = !normals.is_empty();
-    let a = out_positions.as_ptr() as usize;
-    let phase_ok = !with_normals || (out_normals.as_ptr() as usize) % 16 == a % 16;
-    // The number of leading vertices after which the outputs are 16-byte aligned (12·h ≡
-    // −a mod 16; `a` is a multiple of 4, as `V3d` is 4-byte aligned).
-    let head = (0..GROUP).find(|h| (a + 12 * h) % 16 == 0);
-    if let (true, true, Some(head)) = (stream, phase_ok, head) {
-        if n >= head + GROUP {
-            let groups = (n - head) / GROUP;
-            let end = head + groups * GROUP;
-            assert!(
-                weights.len() == n
-                    && indices.len() == n
-                    && out_positions.len() == n
-                    && (!with_normals || (normals.len() == n && out_normals.len() == n)),
-                "skinning kernel: array lengths differ"
-            );
-            let mut top = skin_plain(
+    let split = stream_split(
+        out_positions.as_ptr() as usize,
+        with_normals.then_some(out_normals.as_ptr() as usize),
+        n,
+    );
+    if let (true, Some((head, groups))) = (stream, split) {
+        let end = head + groups * GROUP;
+        assert!(
+            weights.len() == n
+                && indices.len() == n
+                && out_positions.len() == n
+                && (!with_normals || (normals.len() == n && out_normals.len() == n)),
+            "skinning kernel: array lengths differ"
+        );
+        let mut top = skin_plain(
+            pal,
+            &weights[..head],
+            &indices[..head],
+            &positions[..head],
+            part(normals, 0..head),
+            &mut out_positions[..head],
+            part_mut(out_normals, 0..head),
+        );
+        debug_assert!(available());
+        // SAFETY: `available()` holds (the caller's contract); every pointer covers
+        // elements `head .. end` (the lengths were checked above), and the outputs at
+        // `head` are 16-byte aligned (`head` was chosen so for the positions, and the
+        // normals share their address modulo 16).
+        let body = unsafe {
+            kernel_stream(
                 pal,
-                &weights[..head],
-                &indices[..head],
-                &positions[..head],
-                part(normals, 0..head),
-                &mut out_positions[..head],
-                part_mut(out_normals, 0..head),
-            );
-            debug_assert!(available());
-            // SAFETY: `available()` holds (the caller's contract); every pointer covers
-            // elements `head .. end` (the lengths were checked above), and the outputs at
-            // `head` are 16-byte aligned (`head` was chosen so for the positions, and the
-            // normals share their address modulo 16).
-            let body = unsafe {
-                kernel_stream(
-                    pal,
-                    weights.as_ptr().add(head),
-                    indices.as_ptr().add(head),
-                    positions.as_ptr().add(head),
-                    if with_normals {
-                        normals.as_ptr().add(head)
-                    } else {
-                        positions.as_ptr().add(head)
-                    },
-                    out_positions.as_mut_ptr().add(head),
-                    if with_normals {
-                        out_normals.as_mut_ptr().add(head)
-                    } else {
-                        std::ptr::null_mut()
-                    },
-                    groups,
-                )
-            };
-            top = top.max(body);
-            let tail = skin_plain(
-                pal,
-                &weights[end..],
-                &indices[end..],
-                &positions[end..],
-                part(normals, end..n),
-                &mut out_positions[end..],
-                part_mut(out_normals, end..n),
-            );
-            return top.max(tail);
-        }
+                weights.as_ptr().add(head),
+                indices.as_ptr().add(head),
+                positions.as_ptr().add(head),
+                if with_normals {
+                    normals.as_ptr().add(head)
+                } else {
+                    positions.as_ptr().add(head)
+                },
+                out_positions.as_mut_ptr().add(head),
+                if with_normals {
+                    out_normals.as_mut_ptr().add(head)
+                } else {
+                    std::ptr::null_mut()
+                },
+                groups,
+            )
+        };
+        top = top.max(body);
+        let tail = skin_plain(
+            pal,
+            &weights[end..],
+            &indices[end..],
+            &positions[end..],
+            part(normals, end..n),
+            &mut out_positions[end..],
+            part_mut(out_normals, end..n),
+        );
+        return top.max(tail);
     }
     skin_plain(
         pal,
@@ -179,6 +176,20 @@ pub(super) fn skin_with(
         out_positions,
         out_normals,
     )
+}
+
+/// How [`skin_with`] splits `n` vertices whose outputs start at addresses `pos` and
+/// `normals` for the streaming kernel: `(head, groups)`, the number of leading vertices
+/// after which both outputs are 16-byte aligned (`pos + 12·head ≡ 0 mod 16`) and the number
+/// of whole groups of four after them; `None` when the outputs' addresses differ modulo 16,
+/// are not 4-byte aligned, or leave no whole group.
+pub(super) fn stream_split(pos: usize, normals: Option<usize>, n: usize) -> Option<(usize, usize)> {
+    if normals.is_some_and(|a| a % 16 != pos % 16) {
+        return None;
+    }
+    let head = (0..GROUP).find(|h| (pos + 12 * h) % 16 == 0)?;
+    let groups = n.checked_sub(head)? / GROUP;
+    (groups > 0).then_some((head, groups))
 }
 
 /// [`skin`] with the ordinary (cached, 16-byte overlapping) stores.
@@ -639,8 +650,15 @@ unsafe fn kernel_stream(
                 prefetch(idx.wrapping_add(a));
             }
         }
-        let mut v =
-            |k: usize| vertex_rows(&mut c, w.add(i + k), idx.add(i + k), pp.add(i + k), pn.add(i + k));
+        let mut v = |k: usize| {
+            vertex_rows(
+                &mut c,
+                w.add(i + k),
+                idx.add(i + k),
+                pp.add(i + k),
+                pn.add(i + k),
+            )
+        };
         let (p0, n0) = v(0);
         let (p1, n1) = v(1);
         let (p2, n2) = v(2);
@@ -663,4 +681,138 @@ unsafe fn kernel_stream(
     // follows (another thread's read after a release, say).
     _mm_sfence();
     c.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skin::pack_indices;
+
+    #[test]
+    fn stream_split_aligns_both_outputs() {
+        // 12·h ≡ −a (mod 16): a ≡ 0 → 0, 4 → 1 (16), 8 → 2 (32), 12 → 3 (48).
+        assert_eq!(stream_split(0x1000, Some(0x2000), 10), Some((0, 2)));
+        assert_eq!(stream_split(0x1004, Some(0x2004), 10), Some((1, 2)));
+        assert_eq!(stream_split(0x1008, None, 10), Some((2, 2)));
+        assert_eq!(stream_split(0x100C, Some(0x201C), 7), Some((3, 1)));
+        // Too short for a whole group after the head.
+        assert_eq!(stream_split(0x100C, Some(0x200C), 6), None);
+        assert_eq!(stream_split(0x1004, None, 0), None);
+        // Outputs that no common head aligns, or not 4-byte aligned.
+        assert_eq!(stream_split(0x1000, Some(0x2004), 100), None);
+        assert_eq!(stream_split(0x1002, None, 100), None);
+    }
+
+    struct Rng(u64);
+
+    impl Rng {
+        fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    fn bits(v: &[V3d]) -> Vec<[u32; 3]> {
+        v.iter()
+            .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+            .collect()
+    }
+
+    /// The streaming kernel writes the positions bit for bit as the ordinary one does (and
+    /// the normals up to the ordinary kernel's rounding of lone vertices), for every
+    /// vertex count 0–41 (heads, whole groups and tails of every length) and 1001, every
+    /// output offset 0–3 elements (all four alignments, and outputs whose alignments differ,
+    /// which fall back to the ordinary kernel), 0–4 leading weights, with and without
+    /// normals; and it writes nothing outside the output slices.
+    #[test]
+    fn streaming_kernel_matches_ordinary_kernel() {
+        if !available() {
+            eprintln!("no AVX2 + FMA: kernel test skipped");
+            return;
+        }
+        let mut r = Rng(0x0DDB_A11C_0FFE_E123);
+        let mut pal = Box::new([Rows::default(); MAX_BONES + 1]);
+        for row in pal.iter_mut().take(5) {
+            for (k, x) in row.0.iter_mut().enumerate() {
+                *x = if k % 4 == 3 { 0.0 } else { r.unit() * 4.0 - 2.0 };
+            }
+        }
+        let (mut streamed, mut fallback) = (0, 0);
+        for n in (0..=41).chain([1001]) {
+            let mut weights = Vec::new();
+            let mut indices = Vec::new();
+            for i in 0..n {
+                let k = (i * 3 + n) % 5;
+                let mut w = [0.0f32; 4];
+                for x in w.iter_mut().take(k) {
+                    *x = 0.05 + r.unit();
+                }
+                weights.push(MatrixWeights::new(w));
+                let mut b = || (r.unit() * 4.99) as u8;
+                indices.push(pack_indices(b(), b(), b(), b()));
+            }
+            let p: Vec<V3d> = (0..n)
+                .map(|_| V3d::new(r.unit(), r.unit(), r.unit()) * 6.0 - 3.0)
+                .collect();
+            let nr: Vec<V3d> = (0..n)
+                .map(|_| V3d::new(r.unit() - 0.5, r.unit() - 0.5, r.unit()))
+                .collect();
+            for with_normals in [true, false] {
+                let normals = if with_normals { &nr[..] } else { &[] };
+                for (po, no) in (0..4).flat_map(|a| (0..4).map(move |b| (a, b))) {
+                    let sentinel = V3d::splat(-7.5);
+                    let run = |stream: bool| {
+                        let mut op = vec![sentinel; n + 8];
+                        let mut on = vec![sentinel; if with_normals { n + 8 } else { 0 }];
+                        let on_slice: &mut [V3d] =
+                            if with_normals { &mut on[no..no + n] } else { &mut [] };
+                        let split = stream_split(
+                            op[po..].as_ptr() as usize,
+                            with_normals.then_some(on_slice.as_ptr() as usize),
+                            n,
+                        );
+                        let top = skin_with(
+                            &pal,
+                            &weights,
+                            &indices,
+                            &p,
+                            normals,
+                            &mut op[po..po + n],
+                            on_slice,
+                            stream,
+                        );
+                        (op, on, top, split)
+                    };
+                    let (sp, sn, st, split) = run(true);
+                    let (op, on, ot, _) = run(false);
+                    match split {
+                        Some(_) => streamed += 1,
+                        None => fallback += 1,
+                    }
+                    let what = format!("n {n} normals {with_normals} offsets {po} {no}");
+                    assert_eq!(st, ot, "{what}");
+                    assert_eq!(bits(&sp), bits(&op), "{what}");
+                    // Normals: the ordinary kernel normalises lone vertices with a dot
+                    // product instruction, which rounds differently from the groups' sums.
+                    for (i, (a, b)) in sn.iter().zip(&on).enumerate() {
+                        assert!((*a - *b).abs().max_element() <= 1e-6, "{what}: normal {i}");
+                    }
+                    // Outside the slices: untouched.
+                    for (i, v) in sp.iter().enumerate() {
+                        if !(po..po + n).contains(&i) {
+                            assert_eq!(*v, sentinel, "{what}: position {i}");
+                        }
+                    }
+                    for (i, v) in sn.iter().enumerate() {
+                        if !(no..no + n).contains(&i) {
+                            assert_eq!(*v, sentinel, "{what}: normal {i}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(streamed > 100 && fallback > 100, "{streamed} {fallback}");
+    }
 }
