@@ -187,7 +187,7 @@ pub(super) fn stream_split(pos: usize, normals: Option<usize>, n: usize) -> Opti
     if normals.is_some_and(|a| a % 16 != pos % 16) {
         return None;
     }
-    let head = (0..GROUP).find(|h| (pos + 12 * h) % 16 == 0)?;
+    let head = (0..GROUP).find(|h| (pos + 12 * h).is_multiple_of(16))?;
     let groups = n.checked_sub(head)? / GROUP;
     (groups > 0).then_some((head, groups))
 }
@@ -646,7 +646,7 @@ unsafe fn kernel_stream(
             if !on.is_null() {
                 prefetch(pn.wrapping_add(a));
             }
-            if g % 4 == 0 {
+            if g.is_multiple_of(4) {
                 prefetch(idx.wrapping_add(a));
             }
         }
