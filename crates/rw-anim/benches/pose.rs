@@ -11,7 +11,8 @@
 //! `CARGO_TARGET_DIR=/work/target-play cargo bench -p rw-anim --bench pose`
 //!
 //! With `POSE_BENCH_ONCE=<poses>` the binary plays that many poses without timing and exits
-//! (for instruction counts under callgrind; `POSE_BENCH_ONCE=0` measures the setup alone).
+//! (for instruction counts under callgrind; `POSE_BENCH_ONCE=0` measures the setup alone;
+//! `POSE_BENCH_PART=add` or `update` plays only that half).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -114,10 +115,16 @@ fn main() {
     if let Some(v) = std::env::var_os("POSE_BENCH_ONCE") {
         // A fixed number of poses and no timing, for instruction counts under callgrind
         // (`--toggle-collect='*add_anim_time*'` / `'*update_matrices*'`).
+        // `POSE_BENCH_PART=add` or `update` plays only that half.
         let poses: usize = v.to_str().and_then(|s| s.parse().ok()).unwrap_or(20_000);
+        let part = std::env::var("POSE_BENCH_PART").unwrap_or_default();
         for _ in 0..poses {
-            play.add_anim_time(black_box(STEP)).unwrap();
-            play.update_matrices(&mut hierarchy, &mut frames).unwrap();
+            if part != "update" {
+                play.add_anim_time(black_box(STEP)).unwrap();
+            }
+            if part != "add" {
+                play.update_matrices(&mut hierarchy, &mut frames).unwrap();
+            }
             black_box(hierarchy.matrix_array());
         }
         return;

@@ -1,13 +1,12 @@
-//! The pose job's pass ([`super::PoseJob`]) in 256-bit AVX lanes, chosen at run time: the
-//! same products and sums as the portable `compose`, two matrix rows per instruction.
+//! The pose job's pass ([`super::PoseJob`]) with AVX, chosen at run time: the same
+//! products and sums as the portable `compose`, in the same order, so every element is equal
+//! bit for bit.
 //!
 //! A world matrix row is `px·a + py·b + pz·c` (plus the parent's translation for `pos`) with
-//! `px, py, pz` the parent's rows and `a, b, c` elements of the local matrix. Here `right` and
-//! `up` share one 8-lane register, `at` and `pos` another: the parent rows are broadcast to
-//! both halves, the local elements paired up (`right`'s coefficient in the low half, `up`'s
-//! in the high half), and the same multiplies and adds in the same order give every element
-//! bit for bit. `at`'s half adds −0.0 where `pos` adds the translation, which changes no
-//! value.
+//! `px, py, pz` the parent's rows and `a, b, c` elements of the local matrix. The pass is
+//! bound by shuffles (one port), not arithmetic: so the local elements are stored once and
+//! broadcast by loads (`vbroadcastss` from memory, no shuffle), and a parent that was the
+//! previous node stays in registers.
 
 #![allow(unsafe_code)]
 
@@ -64,10 +63,14 @@ unsafe fn pass_avx(
     flags: u32,
 ) {
     match out {
-        Some(out) if PACKED_RW_MATRIX => steps_avx(steps, world, frames, |i, a, b| {
+        Some(out) if PACKED_RW_MATRIX => steps_avx(steps, world, frames, |i, m| {
             let o = out.get_unchecked_mut(i);
-            let (r, u) = (_mm256_castps256_ps128(a), _mm256_extractf128_ps::<1>(a));
-            let (at, p) = (_mm256_castps256_ps128(b), _mm256_extractf128_ps::<1>(b));
+            let Rows {
+                x: r,
+                y: u,
+                z: at,
+                t: p,
+            } = *m;
             // (r.x r.y r.z u.x), (u.y u.z at.x at.y), (at.z p.x p.y p.z).
             let v0 = _mm_blend_ps::<0b1000>(r, _mm_permute_ps::<0x00>(u));
             let v1 = _mm_shuffle_ps::<0b01_00_10_01>(u, at);
@@ -79,60 +82,120 @@ unsafe fn pass_avx(
             _mm_storeu_ps(f.add(8), v2);
             o.flags = flags;
         }),
-        Some(out) => steps_avx(steps, world, frames, |i, a, b| {
-            *out.get_unchecked_mut(i) = super::anim::to_rw(&affine(a, b), flags);
+        Some(out) => steps_avx(steps, world, frames, |i, m| {
+            *out.get_unchecked_mut(i) = super::anim::to_rw(&m.affine(), flags);
         }),
-        None => steps_avx(steps, world, frames, |_, _, _| {}),
+        None => steps_avx(steps, world, frames, |_, _| {}),
     }
 }
 
-/// The `Affine3A` of `(right | up)` and `(at | pos)`.
-#[inline]
-#[target_feature(enable = "avx")]
-unsafe fn affine(a: __m256, b: __m256) -> Affine3A {
-    Affine3A {
-        matrix3: Mat3A::from_cols(
-            Vec3A::from(_mm256_castps256_ps128(a)),
-            Vec3A::from(_mm256_extractf128_ps::<1>(a)),
-            Vec3A::from(_mm256_castps256_ps128(b)),
-        ),
-        translation: Vec3A::from(_mm256_extractf128_ps::<1>(b)),
+/// A world matrix as four rows: `x`, `y`, `z` (`right`, `up`, `at`) and the translation
+/// `t` (`pos`); lane 3 is never used.
+#[derive(Clone, Copy)]
+struct Rows {
+    x: __m128,
+    y: __m128,
+    z: __m128,
+    t: __m128,
+}
+
+impl Rows {
+    #[inline]
+    #[target_feature(enable = "avx")]
+    unsafe fn load(a: &Affine3A) -> Rows {
+        Rows {
+            x: a.matrix3.x_axis.into(),
+            y: a.matrix3.y_axis.into(),
+            z: a.matrix3.z_axis.into(),
+            t: a.translation.into(),
+        }
+    }
+
+    /// Stores the rows as the `Affine3A` at `a` (`repr(C)`: x, y, z, translation, 16 bytes
+    /// each).
+    #[inline]
+    #[target_feature(enable = "avx")]
+    unsafe fn store(&self, a: *mut Affine3A) {
+        let p = a as *mut f32;
+        _mm_storeu_ps(p, self.x);
+        _mm_storeu_ps(p.add(4), self.y);
+        _mm_storeu_ps(p.add(8), self.z);
+        _mm_storeu_ps(p.add(12), self.t);
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx")]
+    unsafe fn affine(&self) -> Affine3A {
+        Affine3A {
+            matrix3: Mat3A::from_cols(
+                Vec3A::from(self.x),
+                Vec3A::from(self.y),
+                Vec3A::from(self.z),
+            ),
+            translation: Vec3A::from(self.t),
+        }
     }
 }
 
-/// The loop: `emit(node, (right | up), (at | pos))` for each world matrix.
+/// The loop: `emit(node, world matrix)` for each step.
 #[inline]
 #[target_feature(enable = "avx")]
 unsafe fn steps_avx(
     steps: &[[u32; 2]],
     world: &mut [Affine3A],
     frames: &[HAnimInterpFrame],
-    mut emit: impl FnMut(usize, __m256, __m256),
+    mut emit: impl FnMut(usize, &Rows),
 ) {
     let world = world.as_mut_ptr();
+    // The local rotations' elements, stored so that they can be broadcast by loads.
+    let mut scratch = [_mm_setzero_ps(); 3];
+    // The previous step's node and world matrix, still in registers: a node whose parent is
+    // the node just computed (most of them, in the steps' depth-first order) takes its
+    // parent's rows from there rather than reloading what was just stored.
+    let mut last = usize::MAX;
+    let mut prev = Rows {
+        x: _mm_setzero_ps(),
+        y: _mm_setzero_ps(),
+        z: _mm_setzero_ps(),
+        t: _mm_setzero_ps(),
+    };
     for &[i, pi] in steps {
-        let i = i as usize;
-        let (a, b) = compose(&*world.add(pi as usize), frames.get_unchecked(i));
-        emit(i, a, b);
-        // `Affine3A` is `repr(C)`: the rows x, y, z, translation, 16 bytes each.
-        let p = world.add(i) as *mut f32;
-        _mm256_storeu_ps(p, a);
-        _mm256_storeu_ps(p.add(8), b);
+        let (i, pi) = (i as usize, pi as usize);
+        let parent = if pi == last {
+            prev
+        } else {
+            Rows::load(&*world.add(pi))
+        };
+        let m = compose(&parent, frames.get_unchecked(i), &mut scratch);
+        emit(i, &m);
+        m.store(world.add(i));
+        (last, prev) = (i, m);
     }
 }
 
-/// `(lo | hi)`.
+/// `vbroadcastss` from memory: the float at `p` in all four lanes, by a load alone. Written
+/// as assembly because the compiler, which has just computed the value in a register, would
+/// otherwise broadcast it from there with a shuffle each, on the one port the pass is
+/// short of. Not `pure`: it reads memory just written.
 #[inline]
 #[target_feature(enable = "avx")]
-unsafe fn pair(lo: __m128, hi: __m128) -> __m256 {
-    _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+unsafe fn broadcast(p: *const f32) -> __m128 {
+    let r: __m128;
+    std::arch::asm!(
+        "vbroadcastss {r}, dword ptr [{p}]",
+        r = out(xmm_reg) r,
+        p = in(reg) p,
+        options(readonly, nostack, preserves_flags),
+    );
+    r
 }
 
-/// `local × parent` of the portable `compose`, two rows at a time: `(right | up)` and
-/// `(at | pos)`.
+/// `local × parent` of the portable `compose`: the same products and sums in the same
+/// order, each row `px·a + py·b + pz·c` (plus the parent's translation for `pos`) with the
+/// local elements `a, b, c` broadcast from `scratch`, where they are stored first.
 #[inline]
 #[target_feature(enable = "avx")]
-unsafe fn compose(parent: &Affine3A, f: &HAnimInterpFrame) -> (__m256, __m256) {
+unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]) -> Rows {
     // The local rotation as in `compose`: (xx, yy, zz), (xy, yz, zx), (wx, wy, wz), then the
     // diagonal, the sums and the differences (lanes 0–2; lane 3 is never used).
     let q = _mm_loadu_ps(&f.q as *const _ as *const f32);
@@ -148,31 +211,26 @@ unsafe fn compose(parent: &Affine3A, f: &HAnimInterpFrame) -> (__m256, __m256) {
         ),
     );
     let wzxy = _mm_permute_ps::<0b11_01_00_10>(wq);
-    let plus = _mm_add_ps(cross, wzxy);
-    let minus = _mm_sub_ps(cross, wzxy);
-    let t = _mm_setr_ps(f.t.x, f.t.y, f.t.z, 0.0);
-    // Coefficients: right = (d.x, p.x, m.z), up = (m.x, d.y, p.y), at = (p.z, m.y, d.z),
-    // pos = (t.x, t.y, t.z).
-    let c1 = _mm256_permute_ps::<0x00>(pair(diag, minus));
-    let c2 = _mm256_permutevar_ps(pair(plus, diag), _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1));
-    let c3 = _mm256_permutevar_ps(pair(minus, plus), _mm256_setr_epi32(2, 2, 2, 2, 1, 1, 1, 1));
-    let c4 = _mm256_permutevar_ps(pair(plus, t), _mm256_setr_epi32(2, 2, 2, 2, 0, 0, 0, 0));
-    let c5 = _mm256_permute_ps::<0x55>(pair(minus, t));
-    let c6 = _mm256_permute_ps::<0xAA>(pair(diag, t));
-    let px: __m128 = parent.matrix3.x_axis.into();
-    let py: __m128 = parent.matrix3.y_axis.into();
-    let pz: __m128 = parent.matrix3.z_axis.into();
-    let (px, py, pz) = (pair(px, px), pair(py, py), pair(pz, pz));
-    let a = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(px, c1), _mm256_mul_ps(py, c2)),
-        _mm256_mul_ps(pz, c3),
-    );
-    let b = _mm256_add_ps(
-        _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(px, c4), _mm256_mul_ps(py, c5)),
-            _mm256_mul_ps(pz, c6),
-        ),
-        pair(_mm_set1_ps(-0.0), parent.translation.into()),
-    );
-    (a, b)
+    *scratch = [diag, _mm_add_ps(cross, wzxy), _mm_sub_ps(cross, wzxy)];
+    let s = scratch.as_ptr() as *const f32;
+    let d = |k: usize| broadcast(s.add(k));
+    let pl = |k: usize| broadcast(s.add(4 + k));
+    let mi = |k: usize| broadcast(s.add(8 + k));
+    let t = &f.t as *const _ as *const f32;
+    let tr = |k: usize| broadcast(t.add(k));
+    let Rows { x, y, z, t: pt } = *parent;
+    let row = |a: __m128, b: __m128, c: __m128| {
+        _mm_add_ps(
+            _mm_add_ps(_mm_mul_ps(x, a), _mm_mul_ps(y, b)),
+            _mm_mul_ps(z, c),
+        )
+    };
+    // right = (d.x, p.x, m.z), up = (m.x, d.y, p.y), at = (p.z, m.y, d.z),
+    // pos = (t.x, t.y, t.z) + the parent's translation.
+    Rows {
+        x: row(d(0), pl(0), mi(2)),
+        y: row(mi(0), d(1), pl(1)),
+        z: row(pl(2), mi(1), d(2)),
+        t: _mm_add_ps(row(tr(0), tr(1), tr(2)), pt),
+    }
 }

@@ -736,7 +736,11 @@ mod tests {
         let mut pal = Box::new([Rows::default(); MAX_BONES + 1]);
         for row in pal.iter_mut().take(5) {
             for (k, x) in row.0.iter_mut().enumerate() {
-                *x = if k % 4 == 3 { 0.0 } else { r.unit() * 4.0 - 2.0 };
+                *x = if k % 4 == 3 {
+                    0.0
+                } else {
+                    r.unit() * 4.0 - 2.0
+                };
             }
         }
         let (mut streamed, mut fallback) = (0, 0);
@@ -766,8 +770,11 @@ mod tests {
                     let run = |stream: bool| {
                         let mut op = vec![sentinel; n + 8];
                         let mut on = vec![sentinel; if with_normals { n + 8 } else { 0 }];
-                        let on_slice: &mut [V3d] =
-                            if with_normals { &mut on[no..no + n] } else { &mut [] };
+                        let on_slice: &mut [V3d] = if with_normals {
+                            &mut on[no..no + n]
+                        } else {
+                            &mut []
+                        };
                         let split = stream_split(
                             op[po..].as_ptr() as usize,
                             with_normals.then_some(on_slice.as_ptr() as usize),
