@@ -12,7 +12,7 @@
 
 use std::arch::x86_64::*;
 
-use glam::{Affine3A, Mat3A, Vec3A};
+use glam::{Affine3A, Mat3A, Vec3, Vec3A};
 use rw_core::types::RwMatrix;
 
 use super::anim::Steps;
@@ -173,21 +173,22 @@ unsafe fn steps_avx(
     }
 }
 
-/// `vbroadcastss` from memory: the float at `p` in all four lanes, by a load alone. Written
-/// as assembly because the compiler, which has just computed the value in a register, would
-/// otherwise broadcast it from there with a shuffle each, on the one port the pass is
-/// short of. Not `pure`: it reads memory just written.
-#[inline]
-#[target_feature(enable = "avx")]
-unsafe fn broadcast(p: *const f32) -> __m128 {
-    let r: __m128;
-    std::arch::asm!(
-        "vbroadcastss {r}, dword ptr [{p}]",
-        r = out(xmm_reg) r,
-        p = in(reg) p,
-        options(readonly, nostack, preserves_flags),
-    );
-    r
+/// `vbroadcastss` from memory: the float at byte offset `$off` from `$p` in all four lanes,
+/// by a load alone, the offset folded into the address. Written as assembly because the
+/// compiler, which has just computed the value in a register, would otherwise broadcast it
+/// from there with a shuffle each, on the one port the pass is short of. Not `pure`: it
+/// reads memory just written.
+macro_rules! broadcast {
+    ($p:expr, $off:literal) => {{
+        let r: __m128;
+        std::arch::asm!(
+            concat!("vbroadcastss {r}, dword ptr [{p} + ", $off, "]"),
+            r = out(xmm_reg) r,
+            p = in(reg) $p,
+            options(readonly, nostack, preserves_flags),
+        );
+        r
+    }};
 }
 
 /// `local × parent` of the portable `compose`: the same products and sums in the same
@@ -212,12 +213,9 @@ unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]
     );
     let wzxy = _mm_permute_ps::<0b11_01_00_10>(wq);
     *scratch = [diag, _mm_add_ps(cross, wzxy), _mm_sub_ps(cross, wzxy)];
-    let s = scratch.as_ptr() as *const f32;
-    let d = |k: usize| broadcast(s.add(k));
-    let pl = |k: usize| broadcast(s.add(4 + k));
-    let mi = |k: usize| broadcast(s.add(8 + k));
-    let t = &f.t as *const _ as *const f32;
-    let tr = |k: usize| broadcast(t.add(k));
+    // Byte offsets in `scratch`: the diagonal at 0, the sums at 16, the differences at 32.
+    let s = scratch.as_ptr();
+    let t = &f.t as *const Vec3;
     let Rows { x, y, z, t: pt } = *parent;
     let row = |a: __m128, b: __m128, c: __m128| {
         _mm_add_ps(
@@ -228,9 +226,12 @@ unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]
     // right = (d.x, p.x, m.z), up = (m.x, d.y, p.y), at = (p.z, m.y, d.z),
     // pos = (t.x, t.y, t.z) + the parent's translation.
     Rows {
-        x: row(d(0), pl(0), mi(2)),
-        y: row(mi(0), d(1), pl(1)),
-        z: row(pl(2), mi(1), d(2)),
-        t: _mm_add_ps(row(tr(0), tr(1), tr(2)), pt),
+        x: row(broadcast!(s, 0), broadcast!(s, 16), broadcast!(s, 40)),
+        y: row(broadcast!(s, 32), broadcast!(s, 4), broadcast!(s, 20)),
+        z: row(broadcast!(s, 24), broadcast!(s, 36), broadcast!(s, 8)),
+        t: _mm_add_ps(
+            row(broadcast!(t, 0), broadcast!(t, 4), broadcast!(t, 8)),
+            pt,
+        ),
     }
 }
