@@ -44,8 +44,8 @@ pub(super) fn pass(
 }
 
 /// Whether `RwMatrix` is laid out as RenderWare's 52 bytes without padding: `right, up, at,
-/// pos` (three floats each), then `flags` — then a world matrix is written as three 16-byte
-/// rows of floats and the flags instead of four 12-byte vectors.
+/// pos` (three floats each), then `flags` — then a world matrix is written as four
+/// overlapping 16-byte rows (the last one ending at the end of the matrix) and then the flags.
 const PACKED_RW_MATRIX: bool = std::mem::offset_of!(RwMatrix, right) == 0
     && std::mem::offset_of!(RwMatrix, up) == 12
     && std::mem::offset_of!(RwMatrix, at) == 24
@@ -65,21 +65,13 @@ unsafe fn pass_avx(
     match out {
         Some(out) if PACKED_RW_MATRIX => steps_avx(steps, world, frames, |i, m| {
             let o = out.get_unchecked_mut(i);
-            let Rows {
-                x: r,
-                y: u,
-                z: at,
-                t: p,
-            } = *m;
-            // (r.x r.y r.z u.x), (u.y u.z at.x at.y), (at.z p.x p.y p.z).
-            let v0 = _mm_blend_ps::<0b1000>(r, _mm_permute_ps::<0x00>(u));
-            let v1 = _mm_shuffle_ps::<0b01_00_10_01>(u, at);
-            let t = _mm_shuffle_ps::<0b00_00_10_10>(at, p);
-            let v2 = _mm_shuffle_ps::<0b10_01_10_00>(t, p);
+            // Four overlapping 16-byte stores, in order: each row's unused lane lands where
+            // the next row, or the flags, is written afterwards. No shuffles.
             let f = o as *mut RwMatrix as *mut f32;
-            _mm_storeu_ps(f, v0);
-            _mm_storeu_ps(f.add(4), v1);
-            _mm_storeu_ps(f.add(8), v2);
+            _mm_storeu_ps(f, m.x);
+            _mm_storeu_ps(f.add(3), m.y);
+            _mm_storeu_ps(f.add(6), m.z);
+            _mm_storeu_ps(f.add(9), m.t);
             o.flags = flags;
         }),
         Some(out) => steps_avx(steps, world, frames, |i, m| {
