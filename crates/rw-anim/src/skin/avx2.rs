@@ -534,13 +534,21 @@ unsafe fn pack_rows(x: __m128, y: __m128, z: __m128) -> [__m128; 3] {
     ]
 }
 
-/// Non-temporal stores of three 16-byte blocks at `dst` (16-byte aligned).
+/// Non-temporal stores of three 16-byte blocks at `dst` (16-byte aligned): `vmovntps`,
+/// written as assembly because `_mm_stream_ps` is the legacy-SSE `movntps`, which in this
+/// 256-bit kernel would mix SSE and AVX encodings.
 #[inline(always)]
 unsafe fn stream3(dst: *mut V3d, v: [__m128; 3]) {
-    let d = dst as *mut f32;
-    _mm_stream_ps(d, v[0]);
-    _mm_stream_ps(d.add(4), v[1]);
-    _mm_stream_ps(d.add(8), v[2]);
+    std::arch::asm!(
+        "vmovntps xmmword ptr [{p}], {a}",
+        "vmovntps xmmword ptr [{p} + 16], {b}",
+        "vmovntps xmmword ptr [{p} + 32], {c}",
+        p = in(reg) dst,
+        a = in(xmm_reg) v[0],
+        b = in(xmm_reg) v[1],
+        c = in(xmm_reg) v[2],
+        options(nostack, preserves_flags),
+    );
 }
 
 /// The loop over `count` vertices. `pn` holds the normals (or anything readable when
