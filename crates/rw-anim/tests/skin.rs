@@ -1323,7 +1323,7 @@ fn ignored_slots_cannot_leak_into_the_result() {
     }
 }
 
-/// Jobs large enough for `run`'s streaming stores (65 536 vertices and more) agree with the
+/// Jobs large enough for `run`'s streaming stores (131 072 vertices and more) agree with the
 /// portable path and the scalar reference, with the outputs at every 4-byte offset modulo 16
 /// (the kernel aligns them with a head of 0–3 vertices, or falls back when the two outputs'
 /// offsets differ), a vertex count that is not a multiple of four, and mixed weight counts.
@@ -1339,7 +1339,7 @@ fn large_jobs_match_portable_and_scalar_paths() {
         })
         .collect();
     let pal = BonePalette::new(&bones).unwrap();
-    let n = (1 << 16) + 7;
+    let n = (1 << 17) + 7;
     let mut weights = Vec::with_capacity(n);
     let mut indices = Vec::with_capacity(n);
     for i in 0..n {

@@ -43,8 +43,10 @@ pub(super) fn available() -> bool {
 }
 
 /// Jobs of at least this many vertices take [`kernel_stream`] (non-temporal stores): their
-/// outputs (≥ 768 KiB each) and inputs together are well past a core's 2 MiB L2 cache.
-pub(super) const STREAM_MIN: usize = 1 << 16;
+/// outputs (≥ 1.5 MiB each) and inputs together (≥ 8.5 MiB) are well past a core's 2 MiB L2
+/// cache. Measured: no difference at 128 K and 256 K vertices, streaming 1.3–1.5× faster at
+/// 512 K; 3 % slower at 64 K, where the job still fits the shared cache.
+pub(super) const STREAM_MIN: usize = 1 << 17;
 
 /// Skins `positions` (and `normals` when not empty; they are then as long as the
 /// positions, as are the outputs) and returns one past the highest bone index used (0 if
