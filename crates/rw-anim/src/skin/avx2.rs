@@ -14,6 +14,13 @@
 //! The loads and stores are 16 bytes wide on 12-byte vectors: they touch the first 4 bytes of
 //! the next element (always written again afterwards), so the kernel runs on all vertices but
 //! the last, and the last goes through padded copies.
+//!
+//! Jobs larger than the caches ([`STREAM_MIN`] vertices) take [`kernel_stream`] instead: the
+//! same per-vertex work, with the outputs of each group of four packed into three aligned
+//! 16-byte blocks and written with non-temporal stores (no read-for-ownership of the output
+//! lines, a quarter of the memory traffic), and the inputs prefetched ahead. A head of up to
+//! three vertices aligns the outputs and a tail of up to three finishes the job, both through
+//! the ordinary kernel.
 
 #![allow(unsafe_code)]
 
