@@ -84,17 +84,47 @@ pub struct AnimatedScene {
     pub scene: Scene,
     /// Each clump with the index of its first atomic in `scene.atomics`.
     pub clumps: Vec<(AnimatedClump, usize)>,
+    /// The world's materials, kept when UV animations play on them.
+    world_materials: Option<MaterialList>,
+    /// The UV animations' time, when a `.uva` dictionary was given.
+    uv_time: Option<f32>,
 }
 
 impl AnimatedScene {
     /// Advances every animation by `dt` seconds (`RpHAnimHierarchyAddAnimTime`,
-    /// `RpMorphAtomicAddTime`, `RpDMorphAtomicAddTime`) and refreshes the scene's vertices
-    /// and frames.
+    /// `RpMorphAtomicAddTime`, `RpDMorphAtomicAddTime`, `RpMaterialUVAnimSetCurrentTime` +
+    /// `RpMaterialUVAnimApplyUpdate`) and refreshes the scene's vertices, frames and UV
+    /// matrices.
     pub fn advance(&mut self, dt: f32) -> Result<()> {
+        let uv_time = self.uv_time.map(|t| t + dt);
+        self.uv_time = uv_time;
         for (c, first) in &mut self.clumps {
             c.add_time(dt)?;
             c.update()?;
             c.refresh_scene(&mut self.scene, *first)?;
+            if let Some(t) = uv_time {
+                for g in c.clump.geometries_mut() {
+                    advance_uv_anims(&mut g.materials, t, &mut Vec::new())?;
+                }
+                let n = c.clump.atomics.len();
+                for k in 0..n {
+                    let (Some(g), Some(d)) = (
+                        c.clump.atomic_geometry(n - 1 - k),
+                        self.scene.atomics.get_mut(*first + k),
+                    ) else {
+                        continue;
+                    };
+                    crate::matfx::refresh_uv_matrices(&g.materials, &mut d.materials);
+                }
+            }
+        }
+        if let (Some(t), Some(list), Some(w)) = (
+            uv_time,
+            self.world_materials.as_mut(),
+            self.scene.world.as_mut(),
+        ) {
+            advance_uv_anims(list, t, &mut Vec::new())?;
+            crate::matfx::refresh_uv_matrices(list, &mut w.materials);
         }
         Ok(())
     }
@@ -141,6 +171,7 @@ pub fn load_animated(bytes: &[u8], opts: &LoadOptions) -> Result<AnimatedScene> 
     let mut found = false;
     let uv_time = opts.uva.as_ref().map(|_| opts.time);
     let mut clumps = Vec::new();
+    let mut world_materials = None;
     for o in read.file.objects {
         match o {
             Object::Clump(mut c) => {
@@ -174,6 +205,9 @@ pub fn load_animated(bytes: &[u8], opts: &LoadOptions) -> Result<AnimatedScene> 
                     advance_uv_anims(&mut w.materials, t, &mut scene.warnings)?;
                 }
                 scene.set_world(&w, &mut textures);
+                if uv_time.is_some() {
+                    world_materials = Some(w.materials.clone());
+                }
                 found = true;
             }
             _ => {}
@@ -184,7 +218,12 @@ pub fn load_animated(bytes: &[u8], opts: &LoadOptions) -> Result<AnimatedScene> 
             "the file holds neither a clump nor a world".into(),
         ));
     }
-    Ok(AnimatedScene { scene, clumps })
+    Ok(AnimatedScene {
+        scene,
+        clumps,
+        world_materials,
+        uv_time,
+    })
 }
 
 /// Plays every UV-animated material of `list` to time `t` (`RpMaterialUVAnimSetCurrentTime`,

@@ -514,3 +514,25 @@ pub(crate) fn push_passes(
         frame.draws.push(d);
     }
 }
+
+/// After `RpMaterialUVAnimApplyUpdate` changed the RpMatFX UV-transform matrices of `list`,
+/// copies them into the draw materials made from it (`draws[i]` from `list[i]`): the
+/// per-frame path of UV-animated materials, without resolving textures again.
+pub fn refresh_uv_matrices(
+    list: &rw_core::material::MaterialList,
+    draws: &mut [crate::material::DrawMaterial],
+) {
+    for (i, d) in draws.iter_mut().enumerate() {
+        let (Some(m), Some(fx)) = (list.get(i), d.fx.as_mut()) else {
+            continue;
+        };
+        let Some(u) = rw_fx::matfx::material_data(m).and_then(|x| x.uv_transform()) else {
+            continue;
+        };
+        let fx = Arc::make_mut(fx);
+        fx.base_uv = uv_rows(u.base);
+        if fx.effects == Effects::DualUvTransform {
+            fx.dual_uv = uv_rows(u.dual);
+        }
+    }
+}
