@@ -110,6 +110,7 @@ fn main() {
                 normal: [0.0; 3],
                 color: [255; 4],
                 uv: [0.0; 2],
+                uv2: [0.0; 2],
             });
         }
         black_box(&out);
