@@ -122,6 +122,13 @@ impl AnimatedClump {
         Ok(())
     }
 
+    /// Whether any atomic morphs or delta-morphs.
+    fn morphs(&self) -> bool {
+        self.deform
+            .iter()
+            .any(|d| matches!(d, Deform::Morph | Deform::DMorph))
+    }
+
     fn indices(&self, kind: Deform) -> Vec<usize> {
         (0..self.deform.len())
             .filter(|&i| self.deform[i] == kind)
@@ -176,11 +183,7 @@ impl AnimatedClump {
         if let Some(p) = &mut self.play {
             p.set_current_anim_time(t).map_err(err)?;
         }
-        if self
-            .deform
-            .iter()
-            .any(|d| matches!(d, Deform::Morph | Deform::DMorph))
-        {
+        if self.morphs() {
             for i in self.indices(Deform::Morph) {
                 morph::clump_atomic_set_current_interpolator(&mut self.clump, i, 0).map_err(err)?;
                 morph::clump_atomic_set_time(&mut self.clump, i, 0.0).map_err(err)?;
@@ -196,11 +199,7 @@ impl AnimatedClump {
         if let Some(p) = &mut self.play {
             p.add_anim_time(dt).map_err(err)?;
         }
-        if self
-            .deform
-            .iter()
-            .any(|d| matches!(d, Deform::Morph | Deform::DMorph))
-        {
+        if self.morphs() {
             self.add_morph_time(dt)?;
         }
         Ok(())
