@@ -1189,6 +1189,24 @@ fn dmorph_clump_exports_delta_targets_and_weights() {
         .as_array()
         .unwrap();
     assert_eq!(targets.len(), 2, "face.dff's DMorph geometry has 2 targets");
+    // The targets' names, as RpDMorphTargetGetName gives them, in the mesh's extras.
+    let g = (0..clump.atomics.len())
+        .filter_map(|i| clump.atomic_geometry(i))
+        .find(|g| rw_anim::dmorph::geometry_get_num_dmorph_targets(g) > 0)
+        .unwrap();
+    let names: Vec<String> = (0..2)
+        .map(|k| {
+            rw_anim::dmorph::geometry_get_dmorph_target(g, k)
+                .and_then(|t| t.name())
+                .unwrap_or_else(|| format!("delta target {k}"))
+        })
+        .collect();
+    assert!(names.iter().all(|n| !n.is_empty()));
+    assert_eq!(
+        doc.json["meshes"][mesh]["extras"]["targetNames"],
+        serde_json::json!(names),
+        "target names"
+    );
     let anims = doc.json["animations"].as_array().unwrap();
     assert_eq!(anims.len(), 1);
     assert_eq!(anims[0]["name"], "morph");

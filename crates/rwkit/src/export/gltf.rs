@@ -814,7 +814,7 @@ impl Builder {
             .root
             .push(json::Mesh {
                 extensions: None,
-                extras: Default::default(),
+                extras: morph.and_then(target_names),
                 name: Some(what.to_string()),
                 primitives,
                 weights: targets.as_ref().map(|t| vec![0.0; t.len()]),
@@ -1373,4 +1373,12 @@ mod tests {
         );
         assert!((linear_rgba(&Rgba::new(128, 128, 128, 255))[0] - 0.2158).abs() < 1e-3);
     }
+}
+
+/// A mesh's `extras` naming its morph targets, `{"targetNames": […]}` (the convention Blender
+/// and three.js read: glTF itself has no target names).
+fn target_names(m: &MeshMorph) -> Option<Box<serde_json::value::RawValue>> {
+    let names: Vec<&str> = m.targets.iter().map(|t| t.name.as_str()).collect();
+    let v = serde_json::json!({ "targetNames": names });
+    serde_json::value::RawValue::from_string(v.to_string()).ok()
 }

@@ -29,7 +29,7 @@ use super::gltf_anim::{next_up, push_animation, push_channel};
 /// One glTF morph target: deltas to add to the base mesh at weight 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TargetDeltas {
-    /// The target's name (for warnings and the summary; glTF keeps none without extras).
+    /// The target's name (the mesh's `extras.targetNames`, warnings and the summary).
     pub name: String,
     /// POSITION displacement per vertex.
     pub positions: Vec<[f32; 3]>,
