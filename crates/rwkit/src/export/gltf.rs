@@ -1293,6 +1293,14 @@ fn wrap(mode: u8) -> WrappingMode {
     }
 }
 
+/// A mesh's `extras` naming its morph targets, `{"targetNames": […]}` (the convention Blender
+/// and three.js read: glTF itself has no target names).
+fn target_names(m: &MeshMorph) -> Option<Box<serde_json::value::RawValue>> {
+    let names: Vec<&str> = m.targets.iter().map(|t| t.name.as_str()).collect();
+    let v = serde_json::json!({ "targetNames": names });
+    serde_json::value::RawValue::from_string(v.to_string()).ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1373,12 +1381,4 @@ mod tests {
         );
         assert!((linear_rgba(&Rgba::new(128, 128, 128, 255))[0] - 0.2158).abs() < 1e-3);
     }
-}
-
-/// A mesh's `extras` naming its morph targets, `{"targetNames": […]}` (the convention Blender
-/// and three.js read: glTF itself has no target names).
-fn target_names(m: &MeshMorph) -> Option<Box<serde_json::value::RawValue>> {
-    let names: Vec<&str> = m.targets.iter().map(|t| t.name.as_str()).collect();
-    let v = serde_json::json!({ "targetNames": names });
-    serde_json::value::RawValue::from_string(v.to_string()).ok()
 }
