@@ -110,6 +110,7 @@ fn main() {
                 normal: [0.0; 3],
                 color: [255; 4],
                 uv: [0.0; 2],
+                uv2: [0.0; 2],
             });
         }
         black_box(&out);
@@ -152,6 +153,7 @@ fn main() {
             txd: txd.map(|t| rw_corpus::read(&root, t)),
             image_path: format!("{};{}", d.display(), d.join("textures").display()),
             anim: None,
+            uva: None,
         };
         framed(
             load_scene(&rw_corpus::read(&root, rel), &opts).unwrap(),
@@ -164,6 +166,42 @@ fn main() {
         Some("rwsdk37/viewers/clmpview/models/dice_d3d9.txd"),
     );
     let world = load("rwsdk37/examples/collis1/models/world.bsp", None);
+    // matfx1's torus with BUMPENVMAP set up as the corpus test does, and plain.
+    let torus = |fx: bool| {
+        let rel = "rwsdk37/examples/matfx1/models/torus.dff";
+        let e = rw_render::load::engine().unwrap();
+        let mut f = rw_core::RwFile::read(&rw_corpus::read(&root, rel), &e)
+            .unwrap()
+            .file;
+        if fx {
+            use rw_fx::matfx;
+            let tex = |n: &str| {
+                let mut t = rw_core::texture::Texture::new(n, rw_core::stream::LibraryId::DEFAULT);
+                t.filter_addressing = 0x1102;
+                t
+            };
+            let c = f.clump_mut().unwrap();
+            for g in c.geometries_mut() {
+                for m in g.materials.materials.iter_mut() {
+                    matfx::material_set_effects(m, matfx::Effects::BumpEnvMap);
+                    matfx::material_setup_bump_map(m, Some(tex("ripples")), None, 0.77).unwrap();
+                    matfx::material_setup_env_map(m, tex("gloss"), None, false, 0.5).unwrap();
+                }
+            }
+            for a in &mut c.atomics {
+                matfx::atomic_enable_effects(a);
+            }
+        }
+        let d = root.join(rel);
+        let d = d.parent().unwrap();
+        let opts = LoadOptions {
+            image_path: format!("{};{}", d.display(), d.join("textures").display()),
+            ..Default::default()
+        };
+        framed(load_scene(&f.to_bytes(&e).unwrap(), &opts).unwrap(), w, h)
+    };
+    let torus_fx = torus(true);
+    let torus_plain = torus(false);
     let target = r.create_target(w, h).unwrap();
     let frame_gpu = |r: &mut Renderer, s: Option<&Scene>| {
         r.clear(
@@ -186,8 +224,24 @@ fn main() {
         g.bench_function("collis1 world", |b| {
             b.iter(|| frame_gpu(&mut r, Some(&world)))
         });
+        g.bench_function("matfx1 torus BUMPENVMAP", |b| {
+            b.iter(|| frame_gpu(&mut r, Some(&torus_fx)))
+        });
+        g.bench_function("matfx1 torus plain", |b| {
+            b.iter(|| frame_gpu(&mut r, Some(&torus_plain)))
+        });
         g.bench_function("baseline: clear + read back", |b| {
             b.iter(|| frame_gpu(&mut r, None))
+        });
+        g.finish();
+    }
+    {
+        let mut g = c.benchmark_group("matfx1 torus CPU prepare");
+        g.bench_function("BUMPENVMAP", |b| {
+            b.iter(|| black_box(prepare(&torus_fx).unwrap()))
+        });
+        g.bench_function("plain", |b| {
+            b.iter(|| black_box(prepare(&torus_plain).unwrap()))
         });
         g.finish();
     }
