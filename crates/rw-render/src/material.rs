@@ -22,8 +22,10 @@ pub struct DrawMaterial {
     pub texture: Option<Arc<RenderTexture>>,
     /// The texture's filter and addressing (from the material's texture chunk).
     pub sampler: SamplerKey,
-    /// Texture-coordinate transform `[u', v'] = M · [u, v, 1]` (rows). Identity by default;
-    /// MatFX UV transforms and RpUVAnim drive it per frame.
+    /// Texture-coordinate transform `[u', v'] = M · [u, v, 1]` (rows) of the default path.
+    /// Identity by default. MatFX UV transforms (and RpUVAnim, through them) live in
+    /// [`MatFxDraw::base_uv`] instead, and replace this matrix on atomics/sectors with MatFX
+    /// enabled.
     pub uv_matrix: [[f32; 3]; 2],
     /// The material's RpMatFX effect (`RpMatFXMaterialGetEffects` and its data); drawn only
     /// on atomics / sectors with effects enabled.
