@@ -443,6 +443,47 @@ fn matfx_at_9_ramp_bump_follows_light_direction() {
     assert!((128.0 - mp) * (128.0 - mm) < 0.0);
 }
 
+/// §7 test 10: a tent height field (h = 1 − |2u − 1|, symmetric about u = ½). With the light
+/// along +u one slope brightens and the other darkens; turning the bump frame 180° about the
+/// quad normal (at = +X → −X) mirrors that emboss, so the second image is the first flipped
+/// along u, within ±3 (the quad is centred, so flipping the whole image flips u).
+#[test]
+fn matfx_at_10_bump_light_follows_the_frame() {
+    let mut pixels = Vec::new();
+    for _ in 0..64 {
+        for x in 0..64u32 {
+            let u = (x as f32 + 0.5) / 64.0;
+            let g = (255.0 * (1.0 - (2.0 * u - 1.0).abs())).round() as u8;
+            pixels.extend_from_slice(&[g, g, g, 255]);
+        }
+    }
+    let tent = RgbaImage {
+        width: 64,
+        height: 64,
+        pixels,
+    };
+    let q = || quad(1.0, 0.8, QUAD_FLAGS);
+    let Some(a) = draw(q(), bump_material(&tent, light_at(Vec3::X), 8.0), true) else {
+        return;
+    };
+    let b = draw(q(), bump_material(&tent, light_at(-Vec3::X), 8.0), true).unwrap();
+    let (w, h) = (a.width, a.height);
+    let mut worst = 0u8;
+    let mut asymmetric = 0u8;
+    for y in 8..h - 8 {
+        for x in 8..w - 8 {
+            let (pa, pb) = (px(&a, x, y)[0], px(&b, w - 1 - x, y)[0]);
+            worst = worst.max(pa.abs_diff(pb));
+            asymmetric = asymmetric.max(pa.abs_diff(px(&a, w - 1 - x, y)[0]));
+        }
+    }
+    assert!(asymmetric > 20, "the emboss is one-sided: {asymmetric}");
+    assert!(
+        worst <= 3,
+        "mirrored frame mirrors the emboss: worst {worst}"
+    );
+}
+
 /// Without a bump frame the light is directional along the camera's −at (§8 item 3):
 /// camera at = +Z, l = −Z, perpendicular to t and b: no shift, the plain 128.
 #[test]
