@@ -43,18 +43,18 @@ struct BNode {
 /// and `hi.w` `count` as (exact, < 2^24) floats so that one load brings both.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
-struct WNode {
+pub(super) struct WNode {
     lo: Vec4,
     hi: Vec4,
 }
 
 impl WNode {
     #[inline]
-    fn first(&self) -> u32 {
+    pub(super) fn first(&self) -> u32 {
         self.lo.w as u32
     }
     #[inline]
-    fn count(&self) -> u32 {
+    pub(super) fn count(&self) -> u32 {
         self.hi.w as u32
     }
     #[inline]
@@ -88,11 +88,12 @@ pub(crate) struct Accel {
 /// A triangle hit in one sector: (order key, slot, unit normal, distance).
 pub(crate) type Hit = (u64, u32, V3d, f32);
 
-struct Item {
-    lo: V3d,
-    hi: V3d,
-    c: V3d,
-    slot: u32,
+/// A primitive to place in a BVH: its box, centroid and slot.
+pub(super) struct Item {
+    pub(super) lo: V3d,
+    pub(super) hi: V3d,
+    pub(super) c: V3d,
+    pub(super) slot: u32,
 }
 
 fn grow(lo: &mut V3d, hi: &mut V3d, a: V3d, b: V3d) {
@@ -172,21 +173,8 @@ impl Accel {
         if items.is_empty() {
             return None;
         }
-        let mut nodes = vec![BNode {
-            lo: V3d::ZERO,
-            first: 0,
-            hi: V3d::ZERO,
-            count: 0,
-        }];
-        let mut order = Vec::with_capacity(items.len());
-        build_node(&mut items, 0, 0, &mut nodes, &mut order);
-        a.nodes = nodes
-            .iter()
-            .map(|n| WNode {
-                lo: n.lo.extend(n.first as f32),
-                hi: n.hi.extend(n.count as f32),
-            })
-            .collect();
+        let (nodes, order) = build_bvh(&mut items);
+        a.nodes = nodes;
         // Slots into leaf order.
         a.edges = permute(&a.edges, &order);
         a.verts = permute(&a.verts, &order);
@@ -195,6 +183,17 @@ impl Accel {
         a.path = permute(&a.path, &order);
         a.depth = permute(&a.depth, &order);
         Some(a)
+    }
+
+    /// Number of slots (triangles).
+    pub(crate) fn len(&self) -> usize {
+        self.index.len()
+    }
+
+    /// `[v0, v1 − v0, v2 − v0]` of `slot`.
+    #[inline]
+    pub(crate) fn edges(&self, slot: u32) -> [V3d; 3] {
+        self.edges[slot as usize]
     }
 
     /// The original triangle index and vertices of `slot`.
@@ -206,14 +205,14 @@ impl Accel {
 
     /// The sphere/box order key of `slot`: left child first, then ascending entry.
     #[inline]
-    fn bbox_key(&self, slot: usize) -> u64 {
+    pub(super) fn bbox_key(&self, slot: usize) -> u64 {
         (u64::from(self.path[slot]) << 32) | u64::from(self.entry[slot])
     }
 
     /// The line order key of `slot` (see the module documentation): `t0` is the line's
     /// entry into the tree's box, `inv = 1/delta`.
     #[allow(clippy::too_many_arguments)]
-    fn line_key(
+    pub(super) fn line_key(
         &self,
         tree: &CollTree,
         bounds: &SplitBounds,
@@ -410,13 +409,33 @@ impl Accel {
     }
 }
 
+/// A BVH over `items` (see [`build_node`]): the nodes and the items' slots in leaf order.
+pub(super) fn build_bvh(items: &mut [Item]) -> (Vec<WNode>, Vec<u32>) {
+    let mut nodes = vec![BNode {
+        lo: V3d::ZERO,
+        first: 0,
+        hi: V3d::ZERO,
+        count: 0,
+    }];
+    let mut order = Vec::with_capacity(items.len());
+    build_node(items, 0, 0, &mut nodes, &mut order);
+    let nodes = nodes
+        .iter()
+        .map(|n| WNode {
+            lo: n.lo.extend(n.first as f32),
+            hi: n.hi.extend(n.count as f32),
+        })
+        .collect();
+    (nodes, order)
+}
+
 /// `v` in the slot order `order`.
 fn permute<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
     order.iter().map(|&s| v[s as usize]).collect()
 }
 
 #[inline]
-fn overlap(n: &WNode, inf: Vec3A, sup: Vec3A) -> bool {
+pub(super) fn overlap(n: &WNode, inf: Vec3A, sup: Vec3A) -> bool {
     n.lo().cmple(sup).all() && inf.cmple(n.hi()).all()
 }
 
@@ -454,7 +473,7 @@ impl Ray {
     /// grown plane of such an axis may count as a miss, which loses no hit because the
     /// padding exceeds the triangle test's tolerance.
     #[inline]
-    fn slab(&self, n: &WNode, t0: f32, t1: f32) -> Option<f32> {
+    pub(super) fn slab(&self, n: &WNode, t0: f32, t1: f32) -> Option<f32> {
         let a = (n.lo() - self.lo_org) * self.winv;
         let c = (n.hi() - self.hi_org) * self.winv;
         let e = a.min(c).max_element().max(t0);

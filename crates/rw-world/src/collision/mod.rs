@@ -14,6 +14,7 @@
 //! points, `|c − C|/(r + R)` for spheres and atomics against atomics.
 
 mod accel;
+mod world_accel;
 pub mod query;
 pub mod stream;
 pub mod tree;

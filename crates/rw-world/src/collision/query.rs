@@ -16,6 +16,7 @@ use std::sync::OnceLock;
 use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
+use super::world_accel::WorldAccel;
 use super::tree::{CollTree, SplitBounds};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
@@ -23,7 +24,7 @@ use super::{
 };
 use crate::intersection::{
     bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox, sphere_sphere,
-    sphere_triangle,
+    sphere_triangle, sphere_triangle_normal,
 };
 
 /// Line hits are accepted for `t ∈ [−1e-5, 1 + 1e-5]` (R-LT-4).
@@ -299,6 +300,10 @@ pub struct CollisionWorld<'w> {
     sectors: Vec<SectorData<'w>>,
     /// Walk the collision trees only (no [`Accel`]): the reference the tests compare with.
     plain: bool,
+    /// Per-sector [`Accel`] only (no [`WorldAccel`]): the second reference of the tests.
+    per_sector: bool,
+    /// Built on the first query (or [`CollisionWorld::prepare`]).
+    global: OnceLock<Option<WorldAccel>>,
 }
 
 impl<'w> CollisionWorld<'w> {
@@ -325,7 +330,37 @@ impl<'w> CollisionWorld<'w> {
             walk,
             sectors,
             plain: false,
+            per_sector: false,
+            global: OnceLock::new(),
         }
+    }
+
+    /// Builds the query acceleration structures now (per sector, then world-wide) instead
+    /// of on the first query that needs them. Optional: queries give the same answers
+    /// either way. (Part of preparing `RpCollisionWorldForAllIntersections`.)
+    pub fn prepare(&self) {
+        let _ = self.world_accel();
+    }
+
+    /// The world-wide structure, when every sector with a collision tree has a valid
+    /// per-sector [`Accel`].
+    fn world_accel(&self) -> Option<&WorldAccel> {
+        if self.plain || self.per_sector {
+            return None;
+        }
+        self.global
+            .get_or_init(|| {
+                let mut accs = Vec::with_capacity(self.sectors.len());
+                for s in &self.sectors {
+                    if s.tree.is_none() {
+                        accs.push(None);
+                    } else {
+                        accs.push(Some(s.accelerated()?.2));
+                    }
+                }
+                WorldAccel::build(&accs)
+            })
+            .as_ref()
     }
 
     /// The world's walking view.
@@ -357,6 +392,13 @@ impl<'w> CollisionWorld<'w> {
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {
+        if !brute {
+            if let Some(wa) = self.world_accel() {
+                if self.run_global(wa, p, clip, cb) {
+                    return;
+                }
+            }
+        }
         match p {
             Prim::Line { start, delta } => {
                 let pad = line_pad(*start, *delta, &self.walk.bbox());
@@ -429,6 +471,215 @@ impl<'w> CollisionWorld<'w> {
                             return;
                         }
                     }
+                }
+            }
+        }
+    }
+
+    /// The query on the world-wide structure, in the order of the per-sector path (see
+    /// [`super::world_accel`]); `false` when it cannot settle the answer and the per-sector
+    /// path must run instead (nothing has been reported then).
+    fn run_global<F>(&self, wa: &WorldAccel, p: &Prim, clip: bool, cb: &mut F) -> bool
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        match *p {
+            Prim::Line { start, delta } => {
+                let pad = line_pad(start, delta, &self.walk.bbox());
+                let ray = Ray::new(start, delta, pad);
+                if clip {
+                    self.global_first(wa, &ray, start, delta, cb)
+                } else {
+                    self.global_line_all(wa, &ray, start, delta, cb);
+                    true
+                }
+            }
+            Prim::Sphere(_) | Prim::Box(_) => {
+                let cube = match p {
+                    Prim::Sphere(s) => sphere_cube(s),
+                    Prim::Box(b) => *b,
+                    Prim::Line { .. } => unreachable!("matched above"),
+                };
+                let mut found = Vec::new();
+                match p {
+                    Prim::Sphere(s) => wa.bbox_all(
+                        &cube,
+                        |t| {
+                            sphere_triangle_normal(s, t[0], t[1], t[2], t[3]).map(|h| {
+                                let d = if s.radius > 0.0 {
+                                    h.distance / s.radius
+                                } else {
+                                    0.0
+                                };
+                                (h.normal, d)
+                            })
+                        },
+                        &mut found,
+                    ),
+                    _ => wa.bbox_all(
+                        &cube,
+                        |t| test_triangle(p, &[t[0], t[1], t[2]]),
+                        &mut found,
+                    ),
+                }
+                if found.is_empty() {
+                    return true;
+                }
+                // RenderWare order: sectors as `sectors_in_bbox` lists them (those whose
+                // tree box misses the cube skipped), then the sector's left-first key.
+                let order = self.walk.sectors_in_bbox(&cube);
+                let mut hits: Vec<(u32, u64, u32, u32, V3d, f32)> = Vec::with_capacity(found.len());
+                for &(slot, nrm, d) in &found {
+                    let (si, local) = wa.owner(slot);
+                    let Some(rank) = order.iter().position(|id| id.0 == si) else {
+                        continue;
+                    };
+                    let Some((tree, _, acc)) = self.sectors[si as usize].accelerated() else {
+                        continue;
+                    };
+                    if !bbox_overlap(&tree.bbox, &cube) {
+                        continue;
+                    }
+                    hits.push((rank as u32, acc.bbox_key(local as usize), si, local, nrm, d));
+                }
+                hits.sort_unstable_by_key(|h| (h.0, h.1));
+                for &(_, _, si, local, normal, d) in &hits {
+                    let Some((_, _, acc)) = self.sectors[si as usize].accelerated() else {
+                        continue;
+                    };
+                    let (index, v) = acc.triangle(local);
+                    let normal = match p {
+                        Prim::Sphere(_) => normal,
+                        _ => unit_normal(&v),
+                    };
+                    let ct = CollisionTriangle {
+                        normal,
+                        point: v[0],
+                        index,
+                        vertices: v,
+                    };
+                    if cb(SectorId(si), &ct, d).is_break() {
+                        break;
+                    }
+                }
+                true
+            }
+        }
+    }
+
+    /// The first hit along the line on the world-wide structure: `false` (nothing
+    /// reported) unless the nearest hit is unique and certainly reached by the per-sector
+    /// path — its point inside its sector's cell, so that the padded sector walk visits the
+    /// sector, and the line meets the sector's tree box before it.
+    fn global_first<F>(&self, wa: &WorldAccel, ray: &Ray, start: V3d, delta: V3d, cb: &mut F) -> bool
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let mut far = T_MAX;
+        let Some((slot, tie)) = wa.line_nearest(ray, T_MIN, &mut far) else {
+            return true;
+        };
+        if tie || !(T_MIN..=T_MAX).contains(&far) {
+            return false;
+        }
+        let (si, local) = wa.owner(slot);
+        let id = SectorId(si);
+        let cell = self.walk.sector_bbox(id);
+        let at = start + delta * far;
+        if at.cmplt(cell.inf).any() || at.cmpgt(cell.sup).any() {
+            return false;
+        }
+        let Some((tree, _, acc)) = self.sectors[si as usize].accelerated() else {
+            return false;
+        };
+        let tpad = line_pad(start, delta, &tree.bbox);
+        if clip_line_to_bbox(start, delta, &tree.bbox, tpad, T_MIN, far).is_none() {
+            return false;
+        }
+        let (index, v) = acc.triangle(local);
+        let ct = CollisionTriangle {
+            normal: unit_normal(&v),
+            point: v[0],
+            index,
+            vertices: v,
+        };
+        let _ = cb(id, &ct, far);
+        true
+    }
+
+    /// Every line hit on the world-wide structure, reported in the per-sector path's order:
+    /// sectors front to back as the padded sector walk visits them (hits in sectors it does
+    /// not visit, or whose tree box the line misses, dropped as that path never sees them),
+    /// then the sector's [`Accel`] line key.
+    fn global_line_all<F>(&self, wa: &WorldAccel, ray: &Ray, start: V3d, delta: V3d, cb: &mut F)
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let mut found = Vec::new();
+        wa.line_all(ray, T_MIN, T_MAX, &mut found);
+        if found.is_empty() {
+            return;
+        }
+        // (sector, slot in the sector's Accel, distance), grouped by sector.
+        let mut hits: Vec<(u32, u32, f32)> = found
+            .iter()
+            .map(|&(slot, d)| {
+                let (si, local) = wa.owner(slot);
+                (si, local, d)
+            })
+            .collect();
+        hits.sort_unstable_by_key(|h| (h.0, h.1));
+        let mut groups: Vec<(u32, usize, usize)> = Vec::new();
+        for (i, h) in hits.iter().enumerate() {
+            match groups.last_mut() {
+                Some(g) if g.0 == h.0 => g.2 = i + 1,
+                _ => groups.push((h.0, i, i + 1)),
+            }
+        }
+        let pad = line_pad(start, delta, &self.walk.bbox());
+        let mut left = groups.len();
+        let mut keyed: Vec<(u64, u32, f32)> = Vec::new();
+        for ls in self
+            .walk
+            .sectors_along_line_padded(start, start + delta, T_MIN, T_MAX, pad)
+        {
+            if left == 0 {
+                break;
+            }
+            let Ok(g) = groups.binary_search_by_key(&ls.sector.0, |g| g.0) else {
+                continue;
+            };
+            left -= 1;
+            let (si, a, b) = groups[g];
+            let Some((tree, bounds, acc)) = self.sectors[si as usize].accelerated() else {
+                continue;
+            };
+            let tpad = line_pad(start, delta, &tree.bbox);
+            let Some((t0, _)) = clip_line_to_bbox(start, delta, &tree.bbox, tpad, T_MIN, T_MAX)
+            else {
+                continue;
+            };
+            keyed.clear();
+            if b - a > 1 {
+                let sray = Ray::new(start, delta, tpad);
+                keyed.extend(hits[a..b].iter().map(|&(_, local, d)| {
+                    let k = acc.line_key(tree, bounds, local as usize, &sray, t0, T_MAX);
+                    (k, local, d)
+                }));
+                keyed.sort_unstable_by_key(|h| h.0);
+            } else {
+                keyed.push((0, hits[a].1, hits[a].2));
+            }
+            for &(_, local, d) in &keyed {
+                let (index, v) = acc.triangle(local);
+                let ct = CollisionTriangle {
+                    normal: unit_normal(&v),
+                    point: v[0],
+                    index,
+                    vertices: v,
+                };
+                if cb(ls.sector, &ct, d).is_break() {
+                    return;
                 }
             }
         }
