@@ -191,13 +191,24 @@ fn bench(c: &mut Criterion) {
     let t0 = Instant::now();
     let mesh = TriMesh::new(verts, idx).unwrap();
     let t_parry = t0.elapsed();
+    let t0 = Instant::now();
     let cw = CollisionWorld::new(&world);
+    let t_cw = t0.elapsed();
+    let t0 = Instant::now();
+    cw.prepare();
+    let t_prep = t0.elapsed();
+    // The per-sector structures alone (the previous query path), for comparison.
+    let mut cws = CollisionWorld::new(&world);
+    cws.set_world_accel(false);
+    cws.prepare();
     eprintln!(
-        "scene: {} triangles, {} sectors; world BSP {:.2?}, RpCollisionWorldBuildData {:.2?}, parry3d TriMesh::new {:.2?}",
+        "scene: {} triangles, {} sectors; world BSP {:.2?}, RpCollisionWorldBuildData {:.2?}, CollisionWorld::new {:.2?}, prepare (sector + world BVHs) {:.2?}, parry3d TriMesh::new {:.2?}",
         tris.len(),
         cw.walk().sectors().len(),
         t_bsp,
         t_tree,
+        t_cw,
+        t_prep,
         t_parry
     );
     let rays = [
@@ -254,6 +265,13 @@ fn bench(c: &mut Criterion) {
                 }
             })
         });
+        g.bench_function(BenchmarkId::new("rwkit_sector_first", name), |b| {
+            b.iter(|| {
+                for l in rs {
+                    black_box(cws.first_hit(l).unwrap());
+                }
+            })
+        });
         g.bench_function(BenchmarkId::new("parry3d_first", name), |b| {
             b.iter(|| {
                 for l in rs {
@@ -266,6 +284,19 @@ fn bench(c: &mut Criterion) {
                 for l in rs {
                     let mut n = 0u32;
                     cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
+                        n += 1;
+                        ControlFlow::Continue(())
+                    })
+                    .unwrap();
+                    black_box(n);
+                }
+            })
+        });
+        g.bench_function(BenchmarkId::new("rwkit_sector_all", name), |b| {
+            b.iter(|| {
+                for l in rs {
+                    let mut n = 0u32;
+                    cws.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
                         n += 1;
                         ControlFlow::Continue(())
                     })
@@ -288,6 +319,19 @@ fn bench(c: &mut Criterion) {
             for s in &sph {
                 let mut n = 0u32;
                 cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
+                    n += 1;
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+                black_box(n);
+            }
+        })
+    });
+    g.bench_function("rwkit_sector_sphere", |b| {
+        b.iter(|| {
+            for s in &sph {
+                let mut n = 0u32;
+                cws.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
                     n += 1;
                     ControlFlow::Continue(())
                 })

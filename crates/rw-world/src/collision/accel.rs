@@ -58,11 +58,11 @@ impl WNode {
         self.hi.w as u32
     }
     #[inline]
-    fn lo(&self) -> Vec3A {
+    pub(super) fn lo(&self) -> Vec3A {
         Vec3A::from_vec4(self.lo)
     }
     #[inline]
-    fn hi(&self) -> Vec3A {
+    pub(super) fn hi(&self) -> Vec3A {
         Vec3A::from_vec4(self.hi)
     }
 }

@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
-use super::world_accel::WorldAccel;
+use super::world_accel::{Ray4, WorldAccel};
 use super::tree::{CollTree, SplitBounds};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
@@ -342,6 +342,13 @@ impl<'w> CollisionWorld<'w> {
         let _ = self.world_accel();
     }
 
+    /// Uses (`true`, the default) or not the world-wide structure; without it, queries use
+    /// the per-sector structures alone. Answers are the same either way; for comparisons.
+    #[doc(hidden)]
+    pub fn set_world_accel(&mut self, on: bool) {
+        self.per_sector = !on;
+    }
+
     /// The world-wide structure, when every sector with a collision tree has a valid
     /// per-sector [`Accel`].
     fn world_accel(&self) -> Option<&WorldAccel> {
@@ -486,7 +493,7 @@ impl<'w> CollisionWorld<'w> {
         match *p {
             Prim::Line { start, delta } => {
                 let pad = line_pad(start, delta, &self.walk.bbox());
-                let ray = Ray::new(start, delta, pad);
+                let ray = Ray4::new(start, delta, pad);
                 if clip {
                     self.global_first(wa, &ray, start, delta, cb)
                 } else {
@@ -571,7 +578,7 @@ impl<'w> CollisionWorld<'w> {
     /// reported) unless the nearest hit is unique and certainly reached by the per-sector
     /// path — its point inside its sector's cell, so that the padded sector walk visits the
     /// sector, and the line meets the sector's tree box before it.
-    fn global_first<F>(&self, wa: &WorldAccel, ray: &Ray, start: V3d, delta: V3d, cb: &mut F) -> bool
+    fn global_first<F>(&self, wa: &WorldAccel, ray: &Ray4, start: V3d, delta: V3d, cb: &mut F) -> bool
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {
@@ -611,7 +618,7 @@ impl<'w> CollisionWorld<'w> {
     /// sectors front to back as the padded sector walk visits them (hits in sectors it does
     /// not visit, or whose tree box the line misses, dropped as that path never sees them),
     /// then the sector's [`Accel`] line key.
-    fn global_line_all<F>(&self, wa: &WorldAccel, ray: &Ray, start: V3d, delta: V3d, cb: &mut F)
+    fn global_line_all<F>(&self, wa: &WorldAccel, ray: &Ray4, start: V3d, delta: V3d, cb: &mut F)
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {

@@ -3,7 +3,10 @@
 //! has no equivalent).
 //!
 //! One binned-SAH BVH over the triangles of **every** sector with a valid collision tree,
-//! so that a query walks one hierarchy instead of one per sector on its path. Per slot it
+//! so that a query walks one hierarchy instead of one per sector on its path, collapsed
+//! into 4-wide nodes whose child boxes are stored lane by lane (struct of arrays), so that
+//! one node's four slab or overlap tests are a handful of 4-lane operations; first-hit
+//! traversal visits children nearest entry first with a shrinking far clip. Per slot it
 //! keeps the line test's `[v0, v1 − v0, v2 − v0]` (the same values the per-sector
 //! [`Accel`] holds), the vertices with the sphere test's unit normal
 //! ([`sphere_triangle_unit_normal`]), and the owner: sector and slot in that sector's
@@ -12,15 +15,154 @@
 //! and keeps the per-sector path wherever that order cannot be settled cheaply (ties at the
 //! nearest distance of a first-hit query).
 
+use glam::Vec4;
 use rw_core::types::{BBox, V3d};
 
-use super::accel::{build_bvh, overlap, Accel, Item, Ray, WNode};
+use super::accel::{build_bvh, Accel, Item, WNode};
 use crate::intersection::{line_triangle_edges, sphere_triangle_unit_normal};
+
+/// A 4-wide node: per lane (child) its box, and either a child node (`count == 0`) or
+/// `count` triangle slots from `child`. Lanes `n..4` are unused.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct QNode {
+    lo: [Vec4; 3],
+    hi: [Vec4; 3],
+    child: [u32; 4],
+    count: [u8; 4],
+    n: u8,
+}
+
+impl QNode {
+    const EMPTY: QNode = QNode {
+        lo: [Vec4::ZERO; 3],
+        hi: [Vec4::ZERO; 3],
+        child: [0; 4],
+        count: [0; 4],
+        n: 0,
+    };
+
+    /// Bit `i` set for each used lane.
+    #[inline]
+    fn used(&self) -> u32 {
+        (1u32 << self.n) - 1
+    }
+}
+
+/// A line prepared for 4-lane slab tests: `start + t·delta`, boxes grown by `pad`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ray4 {
+    /// The line's start and direction (what the triangle test takes).
+    pub(crate) start: V3d,
+    pub(crate) delta: V3d,
+    /// Per axis, splatted: `start + pad`, `start − pad`, `1/delta`.
+    lo_org: [Vec4; 3],
+    hi_org: [Vec4; 3],
+    inv: [Vec4; 3],
+}
+
+impl Ray4 {
+    pub(crate) fn new(start: V3d, delta: V3d, pad: f32) -> Ray4 {
+        let inv = V3d::ONE / delta;
+        let lo = start + V3d::splat(pad);
+        let hi = start - V3d::splat(pad);
+        Ray4 {
+            start,
+            delta,
+            lo_org: [0, 1, 2].map(|a| Vec4::splat(lo[a])),
+            hi_org: [0, 1, 2].map(|a| Vec4::splat(hi[a])),
+            inv: [0, 1, 2].map(|a| Vec4::splat(inv[a])),
+        }
+    }
+
+    /// The lanes of `q` whose grown boxes the line meets within `[t0, t1]` (bit mask) and
+    /// their entry parameters. As in the per-sector slab test, an axis with delta 0 gives
+    /// ±∞ or, for a start exactly on a grown plane, NaN (a miss), which loses no hit because
+    /// the padding exceeds the triangle test's tolerance.
+    #[inline]
+    fn slab(&self, q: &QNode, t0: f32, t1: f32) -> (u32, Vec4) {
+        let mut e = Vec4::splat(t0);
+        let mut x = Vec4::splat(t1);
+        for a in 0..3 {
+            let p = (q.lo[a] - self.lo_org[a]) * self.inv[a];
+            let r = (q.hi[a] - self.hi_org[a]) * self.inv[a];
+            e = e.max(p.min(r));
+            x = x.min(p.max(r));
+        }
+        (e.cmple(x).bitmask() & q.used(), e)
+    }
+}
+
+/// The lanes of `q` whose boxes overlap `[inf, sup]` (inclusive).
+#[inline]
+fn overlap4(q: &QNode, inf: &[Vec4; 3], sup: &[Vec4; 3]) -> u32 {
+    let m = q.lo[0].cmple(sup[0])
+        & q.lo[1].cmple(sup[1])
+        & q.lo[2].cmple(sup[2])
+        & q.hi[0].cmpge(inf[0])
+        & q.hi[1].cmpge(inf[1])
+        & q.hi[2].cmpge(inf[2]);
+    m.bitmask() & q.used()
+}
+
+fn surface(n: &WNode) -> f32 {
+    let d = (n.hi() - n.lo()).max(glam::Vec3A::ZERO);
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
+/// Collapses binary node `b` (and its subtree) into 4-wide nodes appended to `out`: the
+/// inner child with the largest surface is opened until there are four children.
+fn collapse(bin: &[WNode], b: u32, out: &mut Vec<QNode>) -> u32 {
+    let me = out.len();
+    out.push(QNode::EMPTY);
+    let n = &bin[b as usize];
+    let mut kids = [b; 4];
+    let mut k = 1;
+    if n.count() == 0 {
+        kids[0] = n.first();
+        kids[1] = n.first() + 1;
+        k = 2;
+        while k < 4 {
+            let open = (0..k)
+                .filter(|&i| bin[kids[i] as usize].count() == 0)
+                .max_by(|&i, &j| {
+                    surface(&bin[kids[i] as usize]).total_cmp(&surface(&bin[kids[j] as usize]))
+                });
+            let Some(i) = open else { break };
+            let f = bin[kids[i] as usize].first();
+            kids[i] = f;
+            kids[k] = f + 1;
+            k += 1;
+        }
+    }
+    let mut q = QNode::EMPTY;
+    q.n = k as u8;
+    for (i, &c) in kids.iter().take(k).enumerate() {
+        let cn = &bin[c as usize];
+        let (lo, hi) = (cn.lo(), cn.hi());
+        for a in 0..3 {
+            q.lo[a][i] = lo[a];
+            q.hi[a][i] = hi[a];
+        }
+        if cn.count() > 0 {
+            q.child[i] = cn.first();
+            q.count[i] = cn.count() as u8;
+        } else {
+            q.child[i] = collapse(bin, c, out);
+        }
+    }
+    out[me] = q;
+    me as u32
+}
+
+/// Traversal stack depth: three pending siblings per level of a tree no deeper than the
+/// binary build's bound (see `accel::build_node`).
+const STACK: usize = 256;
 
 /// The world-wide structure (see the module documentation).
 #[derive(Debug, Clone)]
 pub(crate) struct WorldAccel {
-    nodes: Vec<WNode>,
+    nodes: Vec<QNode>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
     /// Per slot: `[v0, v1, v2, unit normal]` (the normal NaN for degenerate triangles).
@@ -60,20 +202,15 @@ impl WorldAccel {
                 owner.push((si as u32, local));
             }
         }
-        let (nodes, order) = build_bvh(&mut items);
-        let permute = |o: &[u32]| -> (Vec<[V3d; 3]>, Vec<[V3d; 4]>, Vec<(u32, u32)>) {
-            (
-                o.iter().map(|&s| edges[s as usize]).collect(),
-                o.iter().map(|&s| tri[s as usize]).collect(),
-                o.iter().map(|&s| owner[s as usize]).collect(),
-            )
-        };
-        let (edges, tri, owner) = permute(&order);
+        let (bin, order) = build_bvh(&mut items);
+        drop(items);
+        let mut nodes = Vec::with_capacity(bin.len() / 2 + 1);
+        collapse(&bin, 0, &mut nodes);
         Some(WorldAccel {
             nodes,
-            edges,
-            tri,
-            owner,
+            edges: order.iter().map(|&s| edges[s as usize]).collect(),
+            tri: order.iter().map(|&s| tri[s as usize]).collect(),
+            owner: order.iter().map(|&s| owner[s as usize]).collect(),
         })
     }
 
@@ -86,59 +223,58 @@ impl WorldAccel {
     /// The nearest line hits with distance `≤ *far` (the first hit's candidates): the slot
     /// of one of them and whether another triangle has the same distance. Lowers `*far` to
     /// the nearest distance. `[t0, *far]` bounds the slab tests.
-    pub(crate) fn line_nearest(&self, ray: &Ray, t0: f32, far: &mut f32) -> Option<(u32, bool)> {
+    pub(crate) fn line_nearest(&self, ray: &Ray4, t0: f32, far: &mut f32) -> Option<(u32, bool)> {
         let mut best: Option<u32> = None;
         let mut tie = false;
-        let mut stack = [(0u32, 0f32); 64];
-        let mut sp = 0usize;
-        if let Some(te) = ray.slab(&self.nodes[0], t0, *far) {
-            stack[0] = (0, te);
-            sp = 1;
-        }
+        let mut stack = [(0u32, 0f32); STACK];
+        stack[0] = (0, t0);
+        let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
             let (ni, te) = stack[sp];
             if te > *far {
                 continue;
             }
-            let n = &self.nodes[ni as usize];
-            if n.count() > 0 {
-                for s in n.first()..n.first() + n.count() {
-                    let [v0, e1, e2] = self.edges[s as usize];
-                    let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) else {
-                        continue;
-                    };
-                    if d > *far {
-                        continue;
+            let q = &self.nodes[ni as usize];
+            let (mut mask, e) = ray.slab(q, t0, *far);
+            // Hit lanes that are nodes, nearest entry last (popped first).
+            let mut kids = [(0u32, 0f32); 4];
+            let mut k = 0;
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if q.count[i] > 0 {
+                    let first = q.child[i];
+                    for s in first..first + u32::from(q.count[i]) {
+                        let [v0, e1, e2] = self.edges[s as usize];
+                        let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2)
+                        else {
+                            continue;
+                        };
+                        if d > *far {
+                            continue;
+                        }
+                        tie = best.is_some() && d == *far;
+                        best = Some(s);
+                        *far = d;
                     }
-                    tie = best.is_some() && d == *far;
-                    best = Some(s);
-                    *far = d;
+                } else {
+                    // Insertion by entry, descending.
+                    let t = e[i];
+                    let mut j = k;
+                    while j > 0 && kids[j - 1].1 < t {
+                        kids[j] = kids[j - 1];
+                        j -= 1;
+                    }
+                    kids[j] = (q.child[i], t);
+                    k += 1;
                 }
-                continue;
             }
-            let (a, b) = (n.first(), n.first() + 1);
-            let ta = ray.slab(&self.nodes[a as usize], t0, *far);
-            let tb = ray.slab(&self.nodes[b as usize], t0, *far);
-            let mut push = |c: u32, t: f32| {
-                if sp < stack.len() {
-                    stack[sp] = (c, t);
+            for &c in &kids[..k] {
+                if sp < STACK {
+                    stack[sp] = c;
                     sp += 1;
                 }
-            };
-            match (ta, tb) {
-                (Some(x), Some(y)) => {
-                    if x <= y {
-                        push(b, y);
-                        push(a, x);
-                    } else {
-                        push(a, x);
-                        push(b, y);
-                    }
-                }
-                (Some(x), None) => push(a, x),
-                (None, Some(y)) => push(b, y),
-                (None, None) => {}
             }
         }
         best.map(|s| (s, tie))
@@ -146,28 +282,27 @@ impl WorldAccel {
 
     /// Every line hit (slot, distance) within the slab range `[t0, t1]`, into `out`
     /// (unordered).
-    pub(crate) fn line_all(&self, ray: &Ray, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
+    pub(crate) fn line_all(&self, ray: &Ray4, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
         out.clear();
-        let mut stack = [0u32; 64];
-        let mut sp = 0usize;
-        if ray.slab(&self.nodes[0], t0, t1).is_some() {
-            sp = 1;
-        }
+        let mut stack = [0u32; STACK];
+        let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let n = &self.nodes[stack[sp] as usize];
-            if n.count() > 0 {
-                for s in n.first()..n.first() + n.count() {
-                    let [v0, e1, e2] = self.edges[s as usize];
-                    if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
-                        out.push((s, d));
+            let q = &self.nodes[stack[sp] as usize];
+            let (mut mask, _) = ray.slab(q, t0, t1);
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if q.count[i] > 0 {
+                    let first = q.child[i];
+                    for s in first..first + u32::from(q.count[i]) {
+                        let [v0, e1, e2] = self.edges[s as usize];
+                        if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
+                            out.push((s, d));
+                        }
                     }
-                }
-                continue;
-            }
-            for c in [n.first(), n.first() + 1] {
-                if ray.slab(&self.nodes[c as usize], t0, t1).is_some() && sp < stack.len() {
-                    stack[sp] = c;
+                } else if sp < STACK {
+                    stack[sp] = q.child[i];
                     sp += 1;
                 }
             }
@@ -184,26 +319,26 @@ impl WorldAccel {
         out: &mut Vec<(u32, V3d, f32)>,
     ) {
         out.clear();
-        let (inf, sup) = (b.inf.into(), b.sup.into());
-        if !overlap(&self.nodes[0], inf, sup) {
-            return;
-        }
-        let mut stack = [0u32; 64];
+        let inf = [0, 1, 2].map(|a| Vec4::splat(b.inf[a]));
+        let sup = [0, 1, 2].map(|a| Vec4::splat(b.sup[a]));
+        let mut stack = [0u32; STACK];
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let n = &self.nodes[stack[sp] as usize];
-            if n.count() > 0 {
-                for s in n.first()..n.first() + n.count() {
-                    if let Some((nrm, d)) = test(&self.tri[s as usize]) {
-                        out.push((s, nrm, d));
+            let q = &self.nodes[stack[sp] as usize];
+            let mut mask = overlap4(q, &inf, &sup);
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if q.count[i] > 0 {
+                    let first = q.child[i];
+                    for s in first..first + u32::from(q.count[i]) {
+                        if let Some((nrm, d)) = test(&self.tri[s as usize]) {
+                            out.push((s, nrm, d));
+                        }
                     }
-                }
-                continue;
-            }
-            for c in [n.first(), n.first() + 1] {
-                if overlap(&self.nodes[c as usize], inf, sup) && sp < stack.len() {
-                    stack[sp] = c;
+                } else if sp < STACK {
+                    stack[sp] = q.child[i];
                     sp += 1;
                 }
             }
