@@ -12,8 +12,10 @@
 //! * `sphere`: spheres of radius 2–6 centred near the terrain surface, all triangles touched.
 //!
 //! rwkit: `CollisionWorld::first_hit` (front-to-back walk with far clip) and
-//! `for_all_intersections` (every hit, one-sided R-LT test); parry3d: `cast_local_ray`
-//! (nearest hit) and a BVH leaf walk with `Triangle::cast_local_ray` per leaf (every hit);
+//! `for_all_intersections` (every hit, one-sided R-LT test); parry3d, with the same
+//! one-sided semantics: `cast_local_ray_with_culling(IgnoreBackfaces)` (nearest front-face
+//! hit; `parry3d_first_twosided` is the two-sided `cast_local_ray`, for reference) and a BVH
+//! leaf walk with a front-face check and `Triangle::cast_local_ray` per leaf (every hit);
 //! spheres: `Bvh::intersect_aabb` + `Triangle::distance_to_local_point ≤ r`.
 
 use std::hint::black_box;
@@ -21,7 +23,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::query::{PointQuery, Ray, RayCast, RayCullingMode};
 use parry3d::shape::TriMesh;
 use rw_core::frustum::{CameraProjection, CameraView};
 use rw_core::types::{BBox, RwMatrix, Sphere, V2d, V3d};
@@ -155,15 +157,19 @@ fn parry_all_hits(mesh: &TriMesh, l: &Line) -> usize {
         .bvh()
         .leaves(|node| node.aabb().intersects_local_ray(&ray, 1.0))
     {
-        if mesh
-            .triangle(leaf)
-            .cast_local_ray(&ray, 1.0, true)
-            .is_some()
-        {
+        let t = mesh.triangle(leaf);
+        // Front faces only, as RenderWare (R-LT-1) and `RayCullingMode::IgnoreBackfaces`.
+        if t.scaled_normal().dot(ray.dir) < 0.0 && t.cast_local_ray(&ray, 1.0, true).is_some() {
             n += 1;
         }
     }
     n
+}
+
+/// parry3d's nearest front-face hit (the first hit RenderWare's one-sided test finds).
+fn parry_first(mesh: &TriMesh, l: &Line) -> Option<f32> {
+    mesh.cast_local_ray_with_culling(&parry_ray(l), 1.0, RayCullingMode::IgnoreBackfaces)
+        .map(|h| h.time_of_impact)
 }
 
 fn parry_sphere(mesh: &TriMesh, s: &Sphere) -> usize {
@@ -235,7 +241,16 @@ fn bench(c: &mut Criterion) {
             .iter()
             .filter(|l| cw.first_hit(l).unwrap().is_some())
             .count();
-        eprintln!("{name} rays: rwkit {ours} front-face hits ({firsts} rays hit), parry3d {theirs} two-sided hits");
+        let pfirsts = rs.iter().filter(|l| parry_first(&mesh, l).is_some()).count();
+        let near = rs
+            .iter()
+            .filter(|l| match (cw.first_hit(l).unwrap(), parry_first(&mesh, l)) {
+                (Some(a), Some(b)) => (a.2 - b).abs() < 1e-4,
+                (None, None) => true,
+                _ => false,
+            })
+            .count();
+        eprintln!("{name} rays: rwkit {ours} front-face hits ({firsts} rays hit), parry3d {theirs} front-face hits ({pfirsts} rays hit); same first-hit distance (±1e-4) for {near} of {} rays", rs.len());
     }
     let ours: usize = sph
         .iter()
@@ -273,6 +288,14 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_function(BenchmarkId::new("parry3d_first", name), |b| {
+            b.iter(|| {
+                for l in rs {
+                    black_box(parry_first(&mesh, l));
+                }
+            })
+        });
+        // Two-sided (stops at back faces too: less work, a different answer): for reference.
+        g.bench_function(BenchmarkId::new("parry3d_first_twosided", name), |b| {
             b.iter(|| {
                 for l in rs {
                     black_box(mesh.cast_local_ray(&parry_ray(l), 1.0, true));
