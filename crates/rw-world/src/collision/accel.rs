@@ -22,8 +22,8 @@ use rw_core::types::{BBox, V3d};
 use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
 use crate::intersection::line_triangle_edges;
 
-/// Most triangles in one leaf.
-const LEAF_MAX: usize = 8;
+/// Most triangles in one leaf of a sector's structure.
+pub(super) const LEAF_MAX: usize = 8;
 /// SAH bins.
 const BINS: usize = 12;
 /// Depth from which nodes split in halves (see [`build_node`]).
@@ -173,7 +173,7 @@ impl Accel {
         if items.is_empty() {
             return None;
         }
-        let (nodes, order) = build_bvh(&mut items);
+        let (nodes, order) = build_bvh(&mut items, LEAF_MAX);
         a.nodes = nodes;
         // Slots into leaf order.
         a.edges = permute(&a.edges, &order);
@@ -410,7 +410,7 @@ impl Accel {
 }
 
 /// A BVH over `items` (see [`build_node`]): the nodes and the items' slots in leaf order.
-pub(super) fn build_bvh(items: &mut [Item]) -> (Vec<WNode>, Vec<u32>) {
+pub(super) fn build_bvh(items: &mut [Item], leaf_max: usize) -> (Vec<WNode>, Vec<u32>) {
     let mut nodes = vec![BNode {
         lo: V3d::ZERO,
         first: 0,
@@ -418,7 +418,7 @@ pub(super) fn build_bvh(items: &mut [Item]) -> (Vec<WNode>, Vec<u32>) {
         count: 0,
     }];
     let mut order = Vec::with_capacity(items.len());
-    build_node(items, 0, 0, &mut nodes, &mut order);
+    build_node(items, 0, 0, leaf_max, &mut nodes, &mut order);
     let nodes = nodes
         .iter()
         .map(|n| WNode {
@@ -483,12 +483,13 @@ impl Ray {
 }
 
 /// Builds node `me` over `items` (binned SAH on centroids, leaves of at most
-/// [`LEAF_MAX`]; below [`SAH_DEPTH`] halves by count, so that no path is longer than
+/// `leaf_max`; below [`SAH_DEPTH`] halves by count, so that no path is longer than
 /// `SAH_DEPTH + 16` and the fixed traversal stacks suffice); appends the items' slots to `order` in leaf order.
 fn build_node(
     items: &mut [Item],
     me: usize,
     depth: usize,
+    leaf_max: usize,
     nodes: &mut Vec<BNode>,
     order: &mut Vec<u32>,
 ) {
@@ -499,7 +500,7 @@ fn build_node(
         grow(&mut clo, &mut chi, it.c, it.c);
     }
     let n = items.len();
-    if n <= LEAF_MAX {
+    if n <= leaf_max {
         nodes[me] = BNode {
             lo,
             first: order.len() as u32,
@@ -579,8 +580,8 @@ fn build_node(
         count: 0,
     };
     let (l, r) = items.split_at_mut(mid);
-    build_node(l, first, depth + 1, nodes, order);
-    build_node(r, first + 1, depth + 1, nodes, order);
+    build_node(l, first, depth + 1, leaf_max, nodes, order);
+    build_node(r, first + 1, depth + 1, leaf_max, nodes, order);
 }
 
 #[cfg(test)]

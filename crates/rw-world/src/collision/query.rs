@@ -9,14 +9,14 @@ use rw_core::frame::FrameId;
 use rw_core::geometry::Geometry;
 use rw_core::types::{BBox, RwMatrix, Sphere, V3d};
 use rw_core::world::World;
-use rw_core::world_walk::{SectorId, WorldWalk};
+use rw_core::world_walk::{NodeRef, SectorId, WorldWalk};
 
 use std::sync::OnceLock;
 
 use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
-use super::world_accel::{Ray4, WorldAccel};
+use super::world_accel::{Ray4, SectorInput, WorldAccel};
 use super::tree::{CollTree, SplitBounds};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
@@ -357,15 +357,45 @@ impl<'w> CollisionWorld<'w> {
         }
         self.global
             .get_or_init(|| {
-                let mut accs = Vec::with_capacity(self.sectors.len());
-                for s in &self.sectors {
-                    if s.tree.is_none() {
-                        accs.push(None);
-                    } else {
-                        accs.push(Some(s.accelerated()?.2));
+                // Pre-order rank of every sector (left before right).
+                let mut rank = vec![u32::MAX; self.sectors.len()];
+                let mut next = 0u32;
+                let mut stack = vec![self.walk.root()];
+                while let Some(n) = stack.pop() {
+                    match n {
+                        NodeRef::Sector(s) => {
+                            if let Some(r) = rank.get_mut(s.index()) {
+                                *r = next;
+                                next += 1;
+                            }
+                        }
+                        NodeRef::Plane(i) => {
+                            let pl = self.walk.planes().get(i as usize)?;
+                            stack.push(pl.right);
+                            stack.push(pl.left);
+                        }
                     }
                 }
-                WorldAccel::build(&accs)
+                let mut input = Vec::with_capacity(self.sectors.len());
+                for (i, s) in self.sectors.iter().enumerate() {
+                    if s.tree.is_none() {
+                        input.push(None);
+                        continue;
+                    }
+                    let (tree, _, accel) = s.accelerated()?;
+                    let cell = self.walk.sector_bbox(SectorId(i as u32));
+                    let inside = |b: &BBox| {
+                        (0..accel.len() as u32).all(|k| {
+                            accel.triangle(k).1.iter().all(|v| b.contains_point(*v))
+                        })
+                    };
+                    input.push(Some(SectorInput {
+                        accel,
+                        rank: rank[i],
+                        contained: inside(&cell) && inside(&tree.bbox),
+                    }));
+                }
+                WorldAccel::build(&input)
             })
             .as_ref()
     }
@@ -530,6 +560,29 @@ impl<'w> CollisionWorld<'w> {
                     ),
                 }
                 if found.is_empty() {
+                    return true;
+                }
+                if wa.all_contained(&found) {
+                    // Every hit's sector is listed by `sectors_in_bbox` (its cell holds the
+                    // hit triangle, whose box meets the cube), in pre-order, and its tree
+                    // box meets the cube: the per-sector path reports exactly these.
+                    found.sort_unstable_by_key(|h| wa.bbox_order(h.0));
+                    for &(slot, normal, d) in &found {
+                        let (si, index, v) = wa.triangle(slot);
+                        let normal = match p {
+                            Prim::Sphere(_) => normal,
+                            _ => unit_normal(&v),
+                        };
+                        let ct = CollisionTriangle {
+                            normal,
+                            point: v[0],
+                            index,
+                            vertices: v,
+                        };
+                        if cb(SectorId(si), &ct, d).is_break() {
+                            break;
+                        }
+                    }
                     return true;
                 }
                 // RenderWare order: sectors as `sectors_in_bbox` lists them (those whose

@@ -155,6 +155,10 @@ fn collapse(bin: &[WNode], b: u32, out: &mut Vec<QNode>) -> u32 {
     me as u32
 }
 
+/// Most triangles in one leaf (smaller than a sector's: sphere queries test fewer
+/// triangles outside the sphere's box).
+const LEAF_MAX: usize = 4;
+
 /// Traversal stack depth: three pending siblings per level of a tree no deeper than the
 /// binary build's bound (see `accel::build_node`).
 const STACK: usize = 256;
@@ -169,14 +173,33 @@ pub(crate) struct WorldAccel {
     tri: Vec<[V3d; 4]>,
     /// Per slot: (sector index, slot in the sector's [`Accel`]).
     owner: Vec<(u32, u32)>,
+    /// Per slot: the original triangle index in its sector.
+    index: Vec<u32>,
+    /// Per slot: the sphere/box order key: the sector's rank in the world's pre-order
+    /// (left before right, the order `sectors_in_bbox` lists sectors in) above the sector's
+    /// [`Accel::bbox_key`].
+    okey: Vec<u128>,
+    /// Per sector: every vertex of its triangles lies inside both its cell and its collision
+    /// tree's box, so that a triangle the sphere/box test accepts is certainly in a sector
+    /// the per-sector path visits.
+    contained: Vec<bool>,
+}
+
+/// A sector as [`WorldAccel::build`] takes it.
+pub(crate) struct SectorInput<'a> {
+    pub(crate) accel: &'a Accel,
+    /// Rank in the world's pre-order.
+    pub(crate) rank: u32,
+    /// See [`WorldAccel`]'s `contained`.
+    pub(crate) contained: bool,
 }
 
 impl WorldAccel {
     /// Builds the structure over the sectors' per-sector structures (indexed like the
     /// world's sectors; `None` for sectors without collision data). `None` when there is no
     /// triangle at all.
-    pub(crate) fn build(sectors: &[Option<&Accel>]) -> Option<WorldAccel> {
-        let total: usize = sectors.iter().flatten().map(|a| a.len()).sum();
+    pub(crate) fn build(sectors: &[Option<SectorInput<'_>>]) -> Option<WorldAccel> {
+        let total: usize = sectors.iter().flatten().map(|a| a.accel.len()).sum();
         if total == 0 || total >= (1 << 24) {
             // WNode stores slot numbers as exact floats (< 2^24).
             return None;
@@ -184,11 +207,16 @@ impl WorldAccel {
         let mut edges = Vec::with_capacity(total);
         let mut tri = Vec::with_capacity(total);
         let mut owner = Vec::with_capacity(total);
+        let mut index = Vec::with_capacity(total);
+        let mut okey = Vec::with_capacity(total);
         let mut items = Vec::with_capacity(total);
-        for (si, acc) in sectors.iter().enumerate() {
-            let Some(acc) = acc else { continue };
+        for (si, input) in sectors.iter().enumerate() {
+            let Some(input) = input else { continue };
+            let acc = input.accel;
             for local in 0..acc.len() as u32 {
-                let (_, [v0, v1, v2]) = acc.triangle(local);
+                let (i, [v0, v1, v2]) = acc.triangle(local);
+                index.push(i as u32);
+                okey.push((u128::from(input.rank) << 64) | u128::from(acc.bbox_key(local as usize)));
                 let lo = v0.min(v1).min(v2);
                 let hi = v0.max(v1).max(v2);
                 items.push(Item {
@@ -202,7 +230,7 @@ impl WorldAccel {
                 owner.push((si as u32, local));
             }
         }
-        let (bin, order) = build_bvh(&mut items);
+        let (bin, order) = build_bvh(&mut items, LEAF_MAX);
         drop(items);
         let mut nodes = Vec::with_capacity(bin.len() / 2 + 1);
         collapse(&bin, 0, &mut nodes);
@@ -211,7 +239,34 @@ impl WorldAccel {
             edges: order.iter().map(|&s| edges[s as usize]).collect(),
             tri: order.iter().map(|&s| tri[s as usize]).collect(),
             owner: order.iter().map(|&s| owner[s as usize]).collect(),
+            index: order.iter().map(|&s| index[s as usize]).collect(),
+            okey: order.iter().map(|&s| okey[s as usize]).collect(),
+            contained: sectors
+                .iter()
+                .map(|s| s.as_ref().is_some_and(|s| s.contained))
+                .collect(),
         })
+    }
+
+    /// Whether every slot of `hits` lies in a sector whose triangles are inside its cell
+    /// and tree box (see [`SectorInput::contained`]).
+    pub(crate) fn all_contained(&self, hits: &[(u32, V3d, f32)]) -> bool {
+        hits.iter()
+            .all(|h| self.contained[self.owner[h.0 as usize].0 as usize])
+    }
+
+    /// The sphere/box order key of `slot` (sector pre-order rank, then the sector's key).
+    #[inline]
+    pub(crate) fn bbox_order(&self, slot: u32) -> u128 {
+        self.okey[slot as usize]
+    }
+
+    /// (sector index, original triangle index, vertices) of `slot`.
+    #[inline]
+    pub(crate) fn triangle(&self, slot: u32) -> (u32, usize, [V3d; 3]) {
+        let s = slot as usize;
+        let t = &self.tri[s];
+        (self.owner[s].0, self.index[s] as usize, [t[0], t[1], t[2]])
     }
 
     /// (sector index, slot in the sector's [`Accel`]) of `slot`.
