@@ -241,14 +241,19 @@ fn bench(c: &mut Criterion) {
             .iter()
             .filter(|l| cw.first_hit(l).unwrap().is_some())
             .count();
-        let pfirsts = rs.iter().filter(|l| parry_first(&mesh, l).is_some()).count();
+        let pfirsts = rs
+            .iter()
+            .filter(|l| parry_first(&mesh, l).is_some())
+            .count();
         let near = rs
             .iter()
-            .filter(|l| match (cw.first_hit(l).unwrap(), parry_first(&mesh, l)) {
-                (Some(a), Some(b)) => (a.2 - b).abs() < 1e-4,
-                (None, None) => true,
-                _ => false,
-            })
+            .filter(
+                |l| match (cw.first_hit(l).unwrap(), parry_first(&mesh, l)) {
+                    (Some(a), Some(b)) => (a.2 - b).abs() < 1e-4,
+                    (None, None) => true,
+                    _ => false,
+                },
+            )
             .count();
         eprintln!("{name} rays: rwkit {ours} front-face hits ({firsts} rays hit), parry3d {theirs} front-face hits ({pfirsts} rays hit); same first-hit distance (±1e-4) for {near} of {} rays", rs.len());
     }

@@ -296,6 +296,9 @@ mod tests {
                 assert!(nh.is_nan() && a.is_none(), "degenerate {v:?}");
             }
         }
-        assert!(hits > 1000 && misses > 1000 && degenerate > 0, "{hits} {misses}");
+        assert!(
+            hits > 1000 && misses > 1000 && degenerate > 0,
+            "{hits} {misses}"
+        );
     }
 }

@@ -14,10 +14,10 @@
 //! points, `|c − C|/(r + R)` for spheres and atomics against atomics.
 
 mod accel;
-mod world_accel;
 pub mod query;
 pub mod stream;
 pub mod tree;
+mod world_accel;
 
 use rw_core::geometry::Geometry;
 use rw_core::types::{BBox, Sphere, V3d};

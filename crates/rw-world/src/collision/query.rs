@@ -16,8 +16,8 @@ use std::sync::OnceLock;
 use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
-use super::world_accel::{Ray4, SectorInput, WorldAccel};
 use super::tree::{CollTree, SplitBounds};
+use super::world_accel::{Ray4, SectorInput, WorldAccel};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
     Result,
@@ -385,9 +385,8 @@ impl<'w> CollisionWorld<'w> {
                     let (tree, _, accel) = s.accelerated()?;
                     let cell = self.walk.sector_bbox(SectorId(i as u32));
                     let inside = |b: &BBox| {
-                        (0..accel.len() as u32).all(|k| {
-                            accel.triangle(k).1.iter().all(|v| b.contains_point(*v))
-                        })
+                        (0..accel.len() as u32)
+                            .all(|k| accel.triangle(k).1.iter().all(|v| b.contains_point(*v)))
                     };
                     input.push(Some(SectorInput {
                         accel,
@@ -553,11 +552,7 @@ impl<'w> CollisionWorld<'w> {
                         },
                         &mut found,
                     ),
-                    _ => wa.bbox_all(
-                        &cube,
-                        |t| test_triangle(p, &[t[0], t[1], t[2]]),
-                        &mut found,
-                    ),
+                    _ => wa.bbox_all(&cube, |t| test_triangle(p, &[t[0], t[1], t[2]]), &mut found),
                 }
                 if found.is_empty() {
                     return true;
@@ -631,7 +626,14 @@ impl<'w> CollisionWorld<'w> {
     /// reported) unless the nearest hit is unique and certainly reached by the per-sector
     /// path — its point inside its sector's cell, so that the padded sector walk visits the
     /// sector, and the line meets the sector's tree box before it.
-    fn global_first<F>(&self, wa: &WorldAccel, ray: &Ray4, start: V3d, delta: V3d, cb: &mut F) -> bool
+    fn global_first<F>(
+        &self,
+        wa: &WorldAccel,
+        ray: &Ray4,
+        start: V3d,
+        delta: V3d,
+        cb: &mut F,
+    ) -> bool
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {

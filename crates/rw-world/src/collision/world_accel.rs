@@ -19,10 +19,10 @@ use glam::Vec4;
 use rw_core::types::{BBox, V3d};
 
 use super::accel::{build_bvh, Accel, Item, WNode};
-use crate::intersection::{line_triangle_edges, sphere_triangle_unit_normal};
+use crate::intersection::{sphere_triangle_unit_normal, RTINTSECEDGEEPS, RTINTSECEPSILON};
 
-/// A 4-wide node: per lane (child) its box, and either a child node (`count == 0`) or
-/// `count` triangle slots from `child`. Lanes `n..4` are unused.
+/// A 4-wide node: per lane (child) its box, and either a child node (`count == 0`) or a
+/// leaf of `count` triangles, [`Packet`] `child`. Lanes `n..4` are unused.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
 struct QNode {
@@ -105,6 +105,74 @@ fn overlap4(q: &QNode, inf: &[Vec4; 3], sup: &[Vec4; 3]) -> u32 {
     m.bitmask() & q.used()
 }
 
+/// The triangles of one leaf (at most four) lane by lane for the line test: per axis
+/// `v0`, `v1 − v0`, `v2 − v0`; unused lanes are zero (a zero determinant, never a hit).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+struct Packet {
+    v0: [Vec4; 3],
+    e1: [Vec4; 3],
+    e2: [Vec4; 3],
+    /// First slot of the leaf.
+    first: u32,
+    /// Number of triangles (lanes used).
+    count: u32,
+}
+
+impl Packet {
+    fn new(edges: &[[V3d; 3]], first: u32, count: u32) -> Packet {
+        let mut p = Packet {
+            v0: [Vec4::ZERO; 3],
+            e1: [Vec4::ZERO; 3],
+            e2: [Vec4::ZERO; 3],
+            first,
+            count,
+        };
+        for j in 0..count as usize {
+            let [v0, e1, e2] = edges[first as usize + j];
+            for a in 0..3 {
+                p.v0[a][j] = v0[a];
+                p.e1[a][j] = e1[a];
+                p.e2[a][j] = e2[a];
+            }
+        }
+        p
+    }
+
+    /// [`line_triangle_edges`] (`RtIntersectionLineTriangle`) on the four lanes at once:
+    /// the same operations in the same order per lane (IEEE single precision, no fused
+    /// multiply-add), so the same answers bit for bit. Returns the mask of lanes hit and the
+    /// distances.
+    #[inline]
+    fn line_test(&self, start: V3d, delta: V3d) -> (u32, Vec4) {
+        let [dx, dy, dz] = [0, 1, 2].map(|a| Vec4::splat(delta[a]));
+        let [e1x, e1y, e1z] = self.e1;
+        let [e2x, e2y, e2z] = self.e2;
+        // p = delta × e2
+        let px = dy * e2z - e2y * dz;
+        let py = dz * e2x - e2z * dx;
+        let pz = dx * e2y - e2x * dy;
+        let det = e1x * px + e1y * py + e1z * pz;
+        let mut ok = det.cmpgt(Vec4::splat(RTINTSECEPSILON));
+        let lo = -det * Vec4::splat(RTINTSECEDGEEPS);
+        let hi = det - lo;
+        let tx = Vec4::splat(start.x) - self.v0[0];
+        let ty = Vec4::splat(start.y) - self.v0[1];
+        let tz = Vec4::splat(start.z) - self.v0[2];
+        let u = tx * px + ty * py + tz * pz;
+        ok &= u.cmpge(lo) & u.cmple(hi);
+        // q = t × e1
+        let qx = ty * e1z - e1y * tz;
+        let qy = tz * e1x - e1z * tx;
+        let qz = tx * e1y - e1x * ty;
+        let v = dx * qx + dy * qy + dz * qz;
+        ok &= v.cmpge(lo) & (u + v).cmple(hi);
+        let tt = e2x * qx + e2y * qy + e2z * qz;
+        ok &= tt.cmpge(lo) & tt.cmple(hi);
+        (ok.bitmask() & ((1u32 << self.count) - 1), tt / det)
+    }
+}
+
 fn surface(n: &WNode) -> f32 {
     let d = (n.hi() - n.lo()).max(glam::Vec3A::ZERO);
     d.x * d.y + d.y * d.z + d.z * d.x
@@ -112,7 +180,13 @@ fn surface(n: &WNode) -> f32 {
 
 /// Collapses binary node `b` (and its subtree) into 4-wide nodes appended to `out`: the
 /// inner child with the largest surface is opened until there are four children.
-fn collapse(bin: &[WNode], b: u32, out: &mut Vec<QNode>) -> u32 {
+fn collapse(
+    bin: &[WNode],
+    b: u32,
+    edges: &[[V3d; 3]],
+    out: &mut Vec<QNode>,
+    packets: &mut Vec<Packet>,
+) -> u32 {
     let me = out.len();
     out.push(QNode::EMPTY);
     let n = &bin[b as usize];
@@ -145,10 +219,11 @@ fn collapse(bin: &[WNode], b: u32, out: &mut Vec<QNode>) -> u32 {
             q.hi[a][i] = hi[a];
         }
         if cn.count() > 0 {
-            q.child[i] = cn.first();
+            q.child[i] = packets.len() as u32;
             q.count[i] = cn.count() as u8;
+            packets.push(Packet::new(edges, cn.first(), cn.count()));
         } else {
-            q.child[i] = collapse(bin, c, out);
+            q.child[i] = collapse(bin, c, edges, out, packets);
         }
     }
     out[me] = q;
@@ -167,8 +242,8 @@ const STACK: usize = 256;
 #[derive(Debug, Clone)]
 pub(crate) struct WorldAccel {
     nodes: Vec<QNode>,
-    /// Per slot: `[v0, v1 − v0, v2 − v0]`.
-    edges: Vec<[V3d; 3]>,
+    /// Per leaf: its triangles for the line test.
+    packets: Vec<Packet>,
     /// Per slot: `[v0, v1, v2, unit normal]` (the normal NaN for degenerate triangles).
     tri: Vec<[V3d; 4]>,
     /// Per slot: (sector index, slot in the sector's [`Accel`]).
@@ -216,7 +291,9 @@ impl WorldAccel {
             for local in 0..acc.len() as u32 {
                 let (i, [v0, v1, v2]) = acc.triangle(local);
                 index.push(i as u32);
-                okey.push((u128::from(input.rank) << 64) | u128::from(acc.bbox_key(local as usize)));
+                okey.push(
+                    (u128::from(input.rank) << 64) | u128::from(acc.bbox_key(local as usize)),
+                );
                 let lo = v0.min(v1).min(v2);
                 let hi = v0.max(v1).max(v2);
                 items.push(Item {
@@ -232,11 +309,13 @@ impl WorldAccel {
         }
         let (bin, order) = build_bvh(&mut items, LEAF_MAX);
         drop(items);
+        let edges: Vec<[V3d; 3]> = order.iter().map(|&s| edges[s as usize]).collect();
         let mut nodes = Vec::with_capacity(bin.len() / 2 + 1);
-        collapse(&bin, 0, &mut nodes);
+        let mut packets = Vec::with_capacity(bin.len() / 2 + 1);
+        collapse(&bin, 0, &edges, &mut nodes, &mut packets);
         Some(WorldAccel {
             nodes,
-            edges: order.iter().map(|&s| edges[s as usize]).collect(),
+            packets,
             tri: order.iter().map(|&s| tri[s as usize]).collect(),
             owner: order.iter().map(|&s| owner[s as usize]).collect(),
             index: order.iter().map(|&s| index[s as usize]).collect(),
@@ -299,18 +378,18 @@ impl WorldAccel {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 if q.count[i] > 0 {
-                    let first = q.child[i];
-                    for s in first..first + u32::from(q.count[i]) {
-                        let [v0, e1, e2] = self.edges[s as usize];
-                        let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2)
-                        else {
-                            continue;
-                        };
+                    let p = &self.packets[q.child[i] as usize];
+                    let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                    // In slot order, as one test after the other.
+                    while hit != 0 {
+                        let j = hit.trailing_zeros() as usize;
+                        hit &= hit - 1;
+                        let d = d4[j];
                         if d > *far {
                             continue;
                         }
                         tie = best.is_some() && d == *far;
-                        best = Some(s);
+                        best = Some(p.first + j as u32);
                         *far = d;
                     }
                 } else {
@@ -349,12 +428,12 @@ impl WorldAccel {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 if q.count[i] > 0 {
-                    let first = q.child[i];
-                    for s in first..first + u32::from(q.count[i]) {
-                        let [v0, e1, e2] = self.edges[s as usize];
-                        if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
-                            out.push((s, d));
-                        }
+                    let p = &self.packets[q.child[i] as usize];
+                    let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                    while hit != 0 {
+                        let j = hit.trailing_zeros() as usize;
+                        hit &= hit - 1;
+                        out.push((p.first + j as u32, d4[j]));
                     }
                 } else if sp < STACK {
                     stack[sp] = q.child[i];
@@ -386,8 +465,8 @@ impl WorldAccel {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 if q.count[i] > 0 {
-                    let first = q.child[i];
-                    for s in first..first + u32::from(q.count[i]) {
+                    let p = &self.packets[q.child[i] as usize];
+                    for s in p.first..p.first + p.count {
                         if let Some((nrm, d)) = test(&self.tri[s as usize]) {
                             out.push((s, nrm, d));
                         }
@@ -398,5 +477,109 @@ impl WorldAccel {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::intersection::line_triangle_edges;
+
+    /// The four-lane line test gives `line_triangle_edges`' answers bit for bit (hit or
+    /// not, distance), on random triangles and on the hard cases: lines in the triangle's
+    /// plane (parallel), hits exactly on shared edges and vertices of a unit grid, back
+    /// faces, degenerate (zero-area, collinear) triangles, NaN and huge values; and unused
+    /// lanes never hit.
+    #[test]
+    fn packet_line_test_matches_scalar_test() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut v3 = |s: f32, unit: &mut dyn FnMut() -> f32| V3d::new(unit(), unit(), unit()) * s;
+        let (mut hits, mut edge_hits, mut total) = (0, 0, 0);
+        for k in 0..20_000 {
+            let count = 1 + k % 4;
+            let mut tris = Vec::new();
+            for j in 0..count {
+                let mut t = [v3(4.0, &mut unit), v3(4.0, &mut unit), v3(4.0, &mut unit)];
+                match (k / 4 + j) % 9 {
+                    // Unit grid squares (shared edges and vertices) in z = 1.
+                    0 | 1 => {
+                        let (a, b) = ((unit() * 4.0) as i32 as f32, (unit() * 4.0) as i32 as f32);
+                        t = if (k + j) % 2 == 0 {
+                            [
+                                V3d::new(a, b, 1.0),
+                                V3d::new(a + 1.0, b, 1.0),
+                                V3d::new(a, b + 1.0, 1.0),
+                            ]
+                        } else {
+                            [
+                                V3d::new(a + 1.0, b, 1.0),
+                                V3d::new(a + 1.0, b + 1.0, 1.0),
+                                V3d::new(a, b + 1.0, 1.0),
+                            ]
+                        };
+                    }
+                    2 => t[2] = t[1],
+                    3 => t[2] = t[0] + (t[1] - t[0]) * 0.5,
+                    4 => t[1].y = f32::NAN,
+                    5 => t[0] = V3d::splat(3e38),
+                    _ => {}
+                }
+                tris.push(t);
+            }
+            let (start, delta) = match k % 5 {
+                // Through grid vertices / edges, downwards: both faces.
+                0 => {
+                    let (a, b) = (
+                        (unit() * 8.0) as i32 as f32 * 0.5,
+                        (unit() * 8.0) as i32 as f32 * 0.5,
+                    );
+                    let dz = if k % 10 == 0 { -3.0 } else { 3.0 };
+                    (V3d::new(a, b, 1.0 - dz * 0.5), V3d::new(0.0, 0.0, dz))
+                }
+                // In the grid's plane: parallel.
+                1 => (
+                    V3d::new(unit() * 4.0, unit() * 4.0, 1.0),
+                    V3d::new(3.0, 1.0, 0.0),
+                ),
+                _ => (
+                    v3(6.0, &mut unit) - V3d::ONE,
+                    v3(8.0, &mut unit) - V3d::splat(4.0),
+                ),
+            };
+            let edges: Vec<[V3d; 3]> = tris
+                .iter()
+                .map(|t| [t[0], t[1] - t[0], t[2] - t[0]])
+                .collect();
+            let p = Packet::new(&edges, 0, count as u32);
+            let (mask, d4) = p.line_test(start, delta);
+            for (j, e) in edges.iter().enumerate() {
+                let want = line_triangle_edges(start, delta, e[0], e[1], e[2]);
+                let got = (mask & (1 << j) != 0).then(|| d4[j]);
+                assert_eq!(
+                    want.map(f32::to_bits),
+                    got.map(f32::to_bits),
+                    "{:?} {start} {delta}",
+                    tris[j]
+                );
+                total += 1;
+                if want.is_some() {
+                    hits += 1;
+                    if k % 5 == 0 {
+                        edge_hits += 1;
+                    }
+                }
+            }
+            assert_eq!(mask >> count, 0, "unused lanes");
+        }
+        assert!(
+            hits > 2000 && edge_hits > 500 && total > 40_000,
+            "{hits} {edge_hits} {total}"
+        );
     }
 }
