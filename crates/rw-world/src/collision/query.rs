@@ -116,6 +116,15 @@ fn sphere_cube(s: &Sphere) -> BBox {
     }
 }
 
+/// A radius around a sphere's centre that holds every triangle `sphere_triangle` accepts:
+/// the test accepts only triangles meeting the sphere (plane, vertex-region and edge
+/// separation, R-ST-2), so the sphere's padded cube half-size (rounding of `v − c`) with a
+/// relative margin of 10⁻³ over the test's own rounding.
+fn sphere_prune_radius(s: &Sphere) -> f32 {
+    let r = s.radius + (s.center.abs().max_element() + s.radius) * 1e-6;
+    r * 1.001 + f32::MIN_POSITIVE
+}
+
 #[inline]
 fn unit_normal(v: &[V3d; 3]) -> V3d {
     (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
@@ -540,6 +549,7 @@ impl<'w> CollisionWorld<'w> {
                 match p {
                     Prim::Sphere(s) => wa.bbox_all(
                         &cube,
+                        Some((s.center, sphere_prune_radius(s))),
                         |t| {
                             sphere_triangle_normal(s, t[0], t[1], t[2], t[3]).map(|h| {
                                 let d = if s.radius > 0.0 {
@@ -552,7 +562,12 @@ impl<'w> CollisionWorld<'w> {
                         },
                         &mut found,
                     ),
-                    _ => wa.bbox_all(&cube, |t| test_triangle(p, &[t[0], t[1], t[2]]), &mut found),
+                    _ => wa.bbox_all(
+                        &cube,
+                        None,
+                        |t| test_triangle(p, &[t[0], t[1], t[2]]),
+                        &mut found,
+                    ),
                 }
                 if found.is_empty() {
                     return true;
@@ -561,8 +576,12 @@ impl<'w> CollisionWorld<'w> {
                     // Every hit's sector is listed by `sectors_in_bbox` (its cell holds the
                     // hit triangle, whose box meets the cube), in pre-order, and its tree
                     // box meets the cube: the per-sector path reports exactly these.
-                    found.sort_unstable_by_key(|h| wa.bbox_order(h.0));
-                    for &(slot, normal, d) in &found {
+                    let mut keyed: Vec<(u128, u32, V3d, f32)> = found
+                        .iter()
+                        .map(|&(slot, nrm, d)| (wa.bbox_order(slot), slot, nrm, d))
+                        .collect();
+                    keyed.sort_unstable_by_key(|h| h.0);
+                    for &(_, slot, normal, d) in &keyed {
                         let (si, index, v) = wa.triangle(slot);
                         let normal = match p {
                             Prim::Sphere(_) => normal,
