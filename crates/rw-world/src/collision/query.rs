@@ -9,7 +9,7 @@ use rw_core::frame::FrameId;
 use rw_core::geometry::Geometry;
 use rw_core::types::{BBox, RwMatrix, Sphere, V3d};
 use rw_core::world::World;
-use rw_core::world_walk::{NodeRef, SectorId, WorldWalk};
+use rw_core::world_walk::{SectorId, WorldWalk};
 
 use std::sync::OnceLock;
 
@@ -17,14 +17,14 @@ use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
 use super::tree::{CollTree, SplitBounds};
-use super::world_accel::{Ray4, SectorInput, WorldAccel};
+use super::world_accel::{Ray4, WorldAccel};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
     Result,
 };
 use crate::intersection::{
     bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox, sphere_sphere,
-    sphere_triangle, sphere_triangle_normal,
+    sphere_triangle,
 };
 
 /// Line hits are accepted for `t ∈ [−1e-5, 1 + 1e-5]` (R-LT-4).
@@ -114,15 +114,6 @@ fn sphere_cube(s: &Sphere) -> BBox {
         sup: s.center + V3d::splat(r),
         inf: s.center - V3d::splat(r),
     }
-}
-
-/// A radius around a sphere's centre that holds every triangle `sphere_triangle` accepts:
-/// the test accepts only triangles meeting the sphere (plane, vertex-region and edge
-/// separation, R-ST-2), so the sphere's padded cube half-size (rounding of `v − c`) with a
-/// relative margin of 10⁻³ over the test's own rounding.
-fn sphere_prune_radius(s: &Sphere) -> f32 {
-    let r = s.radius + (s.center.abs().max_element() + s.radius) * 1e-6;
-    r * 1.001 + f32::MIN_POSITIVE
 }
 
 #[inline]
@@ -344,7 +335,7 @@ impl<'w> CollisionWorld<'w> {
         }
     }
 
-    /// Builds the query acceleration structures now (per sector, then world-wide) instead
+    /// Builds the query acceleration structures now (per sector, then world-wide for lines) instead
     /// of on the first query that needs them. Optional: queries give the same answers
     /// either way. (Part of preparing `RpCollisionWorldForAllIntersections`.)
     pub fn prepare(&self) {
@@ -366,42 +357,13 @@ impl<'w> CollisionWorld<'w> {
         }
         self.global
             .get_or_init(|| {
-                // Pre-order rank of every sector (left before right).
-                let mut rank = vec![u32::MAX; self.sectors.len()];
-                let mut next = 0u32;
-                let mut stack = vec![self.walk.root()];
-                while let Some(n) = stack.pop() {
-                    match n {
-                        NodeRef::Sector(s) => {
-                            if let Some(r) = rank.get_mut(s.index()) {
-                                *r = next;
-                                next += 1;
-                            }
-                        }
-                        NodeRef::Plane(i) => {
-                            let pl = self.walk.planes().get(i as usize)?;
-                            stack.push(pl.right);
-                            stack.push(pl.left);
-                        }
-                    }
-                }
                 let mut input = Vec::with_capacity(self.sectors.len());
-                for (i, s) in self.sectors.iter().enumerate() {
+                for s in &self.sectors {
                     if s.tree.is_none() {
                         input.push(None);
-                        continue;
+                    } else {
+                        input.push(Some(s.accelerated()?.2));
                     }
-                    let (tree, _, accel) = s.accelerated()?;
-                    let cell = self.walk.sector_bbox(SectorId(i as u32));
-                    let inside = |b: &BBox| {
-                        (0..accel.len() as u32)
-                            .all(|k| accel.triangle(k).1.iter().all(|v| b.contains_point(*v)))
-                    };
-                    input.push(Some(SectorInput {
-                        accel,
-                        rank: rank[i],
-                        contained: inside(&cell) && inside(&tree.bbox),
-                    }));
                 }
                 WorldAccel::build(&input)
             })
@@ -528,116 +490,18 @@ impl<'w> CollisionWorld<'w> {
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {
-        match *p {
-            Prim::Line { start, delta } => {
-                let pad = line_pad(start, delta, &self.walk.bbox());
-                let ray = Ray4::new(start, delta, pad);
-                if clip {
-                    self.global_first(wa, &ray, start, delta, cb)
-                } else {
-                    self.global_line_all(wa, &ray, start, delta, cb);
-                    true
-                }
-            }
-            Prim::Sphere(_) | Prim::Box(_) => {
-                let cube = match p {
-                    Prim::Sphere(s) => sphere_cube(s),
-                    Prim::Box(b) => *b,
-                    Prim::Line { .. } => unreachable!("matched above"),
-                };
-                let mut found = Vec::new();
-                match p {
-                    Prim::Sphere(s) => wa.bbox_all(
-                        &cube,
-                        Some((s.center, sphere_prune_radius(s))),
-                        |t| {
-                            sphere_triangle_normal(s, t[0], t[1], t[2], t[3]).map(|h| {
-                                let d = if s.radius > 0.0 {
-                                    h.distance / s.radius
-                                } else {
-                                    0.0
-                                };
-                                (h.normal, d)
-                            })
-                        },
-                        &mut found,
-                    ),
-                    _ => wa.bbox_all(
-                        &cube,
-                        None,
-                        |t| test_triangle(p, &[t[0], t[1], t[2]]),
-                        &mut found,
-                    ),
-                }
-                if found.is_empty() {
-                    return true;
-                }
-                if wa.all_contained(&found) {
-                    // Every hit's sector is listed by `sectors_in_bbox` (its cell holds the
-                    // hit triangle, whose box meets the cube), in pre-order, and its tree
-                    // box meets the cube: the per-sector path reports exactly these.
-                    let mut keyed: Vec<(u128, u32, V3d, f32)> = found
-                        .iter()
-                        .map(|&(slot, nrm, d)| (wa.bbox_order(slot), slot, nrm, d))
-                        .collect();
-                    keyed.sort_unstable_by_key(|h| h.0);
-                    for &(_, slot, normal, d) in &keyed {
-                        let (si, index, v) = wa.triangle(slot);
-                        let normal = match p {
-                            Prim::Sphere(_) => normal,
-                            _ => unit_normal(&v),
-                        };
-                        let ct = CollisionTriangle {
-                            normal,
-                            point: v[0],
-                            index,
-                            vertices: v,
-                        };
-                        if cb(SectorId(si), &ct, d).is_break() {
-                            break;
-                        }
-                    }
-                    return true;
-                }
-                // RenderWare order: sectors as `sectors_in_bbox` lists them (those whose
-                // tree box misses the cube skipped), then the sector's left-first key.
-                let order = self.walk.sectors_in_bbox(&cube);
-                let mut hits: Vec<(u32, u64, u32, u32, V3d, f32)> = Vec::with_capacity(found.len());
-                for &(slot, nrm, d) in &found {
-                    let (si, local) = wa.owner(slot);
-                    let Some(rank) = order.iter().position(|id| id.0 == si) else {
-                        continue;
-                    };
-                    let Some((tree, _, acc)) = self.sectors[si as usize].accelerated() else {
-                        continue;
-                    };
-                    if !bbox_overlap(&tree.bbox, &cube) {
-                        continue;
-                    }
-                    hits.push((rank as u32, acc.bbox_key(local as usize), si, local, nrm, d));
-                }
-                hits.sort_unstable_by_key(|h| (h.0, h.1));
-                for &(_, _, si, local, normal, d) in &hits {
-                    let Some((_, _, acc)) = self.sectors[si as usize].accelerated() else {
-                        continue;
-                    };
-                    let (index, v) = acc.triangle(local);
-                    let normal = match p {
-                        Prim::Sphere(_) => normal,
-                        _ => unit_normal(&v),
-                    };
-                    let ct = CollisionTriangle {
-                        normal,
-                        point: v[0],
-                        index,
-                        vertices: v,
-                    };
-                    if cb(SectorId(si), &ct, d).is_break() {
-                        break;
-                    }
-                }
-                true
-            }
+        // Spheres and boxes stay on the per-sector structures: their sector order is the
+        // same for every query, and measured, one world-wide hierarchy was no faster.
+        let Prim::Line { start, delta } = *p else {
+            return false;
+        };
+        let pad = line_pad(start, delta, &self.walk.bbox());
+        let ray = Ray4::new(start, delta, pad);
+        if clip {
+            self.global_first(wa, &ray, start, delta, cb)
+        } else {
+            self.global_line_all(wa, &ray, start, delta, cb);
+            true
         }
     }
 
@@ -1235,5 +1099,115 @@ mod tests {
         }
         assert!(hits > 5000, "{hits} hits");
         assert!(ties > 100, "{ties} equal distances");
+    }
+
+    /// The world-wide line structure reports exactly what the per-sector structures and
+    /// the plain tree walk report (same triangles, order, distances, normals bit for bit;
+    /// same first hit; same prefix on `Break`) over thousands of lines, on a scene with
+    /// degenerate triangles (zero area, collinear, repeated vertices), a unit grid (hits
+    /// exactly on shared edges and vertices, lines lying in the grid's plane) and
+    /// duplicates; most first hits are settled by the world-wide path itself; NaN lines are
+    /// still rejected.
+    #[test]
+    fn world_accel_matches_per_sector_and_plain_paths() {
+        let mut t = scene();
+        let mut rng = Rng(0xDE6E);
+        for _ in 0..300 {
+            let a = rng.v(100.0);
+            let b = rng.v(100.0);
+            t.push([a, b, b]); // two equal vertices
+            t.push([a, a + (b - a) * 0.5, b]); // collinear
+            t.push([a, a, a]); // a point
+        }
+        let mut world = build_world(&t, 300, None);
+        world_build_data(&mut world).unwrap();
+        let fast = CollisionWorld::new(&world);
+        let mut sector = CollisionWorld::new(&world);
+        sector.set_world_accel(false);
+        let mut plain = CollisionWorld::new(&world);
+        plain.plain = true;
+        let wa = fast.world_accel().expect("world-wide structure");
+        let mut lines = Vec::new();
+        for k in 0..3000 {
+            let a = rng.v(110.0) - V3d::splat(5.0);
+            let b = match k % 6 {
+                0 => rng.v(110.0) - V3d::splat(5.0),
+                // Parallel to the grid plane (y = 50), in it or just off it.
+                1 => {
+                    let y = [50.0, 50.0 + 1e-6, 49.99][k % 3];
+                    let a2 = V3d::new(a.x, y, a.z);
+                    lines.push(Line::new(a2, V3d::new(b_x(k), y, 60.0 - a.z)));
+                    continue;
+                }
+                // Vertical through grid vertices and edge midpoints.
+                2 => {
+                    let (i, j) = ((k / 6) % 31, (k / 186) % 31);
+                    let half = if k % 4 == 0 { 1.0 } else { 0.0 };
+                    let (x, z) = (i as f32 * 2.0 + half, j as f32 * 2.0);
+                    lines.push(Line::new(V3d::new(x, 70.0, z), V3d::new(x, 30.0, z)));
+                    continue;
+                }
+                // Axis-aligned.
+                3 => V3d::new(120.0 - a.x, a.y, a.z),
+                _ => a + (rng.v(2.0) - V3d::ONE) * 200.0,
+            };
+            lines.push(Line::new(a, b));
+        }
+        fn b_x(k: usize) -> f32 {
+            (k % 61) as f32
+        }
+        let (mut hits, mut settled, mut firsts) = (0, 0, 0);
+        for l in &lines {
+            let p = Intersection::Line(*l);
+            let a = all(&fast, &p);
+            assert_eq!(a, all(&sector, &p), "{l:?}");
+            assert_eq!(a, all(&plain, &p), "{l:?}");
+            hits += a.len();
+            let key = |x: Option<(SectorId, CollisionTriangle, f32)>| {
+                x.map(|(s, ct, d)| (s.index(), ct.index, d.to_bits(), ct.normal.to_array()))
+            };
+            let f = key(fast.first_hit(l).unwrap());
+            assert_eq!(f, key(sector.first_hit(l).unwrap()), "{l:?}");
+            assert_eq!(f, key(plain.first_hit(l).unwrap()), "{l:?}");
+            if f.is_some() {
+                firsts += 1;
+                let ray = Ray4::new(
+                    l.start,
+                    l.delta(),
+                    line_pad(l.start, l.delta(), &fast.walk.bbox()),
+                );
+                if fast.global_first(wa, &ray, l.start, l.delta(), &mut |_, _, _| {
+                    ControlFlow::Continue(())
+                }) {
+                    settled += 1;
+                }
+            }
+            if a.len() > 2 {
+                let mut got = Vec::new();
+                fast.for_all_intersections(&p, |s, ct, d| {
+                    rec(s, ct, d, &mut got);
+                    if got.len() == 2 {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+                .unwrap();
+                assert_eq!(got[..], a[..2]);
+            }
+        }
+        assert!(hits > 2500, "{hits} hits");
+        assert!(
+            settled * 10 > firsts * 3,
+            "{settled} of {firsts} first hits settled"
+        );
+        let nan = Line::new(V3d::new(f32::NAN, 0.0, 0.0), V3d::ONE);
+        assert!(fast.first_hit(&nan).is_err());
+        assert!(fast
+            .for_all_intersections(
+                &Intersection::Line(nan),
+                |_, _, _| ControlFlow::Continue(())
+            )
+            .is_err());
     }
 }

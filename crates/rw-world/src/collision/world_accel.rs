@@ -1,25 +1,25 @@
-//! A world-wide acceleration structure for `RpCollisionWorldForAllIntersections` and the
-//! first hit along a line on a prepared [`super::CollisionWorld`] (not streamed; RenderWare
-//! has no equivalent).
+//! A world-wide acceleration structure for line queries
+//! (`RpCollisionWorldForAllIntersections` with a LINE, and the first hit along a line) on a
+//! prepared [`super::CollisionWorld`] (not streamed; RenderWare has no equivalent).
 //!
 //! One binned-SAH BVH over the triangles of **every** sector with a valid collision tree,
-//! so that a query walks one hierarchy instead of one per sector on its path, collapsed
-//! into 4-wide nodes whose child boxes are stored lane by lane (struct of arrays), so that
-//! one node's four slab or overlap tests are a handful of 4-lane operations; first-hit
-//! traversal visits children nearest entry first with a shrinking far clip. Per slot it
-//! keeps the line test's `[v0, v1 − v0, v2 − v0]` (the same values the per-sector
-//! [`Accel`] holds), the vertices with the sphere test's unit normal
-//! ([`sphere_triangle_unit_normal`]), and the owner: sector and slot in that sector's
-//! [`Accel`]. The structure only *finds* triangles; `query.rs` puts them in RenderWare's
-//! callback order (sector order of the world walk, then the sector's [`Accel`] order key)
-//! and keeps the per-sector path wherever that order cannot be settled cheaply (ties at the
-//! nearest distance of a first-hit query).
+//! so that a line walks one hierarchy instead of one per sector on its path, collapsed into
+//! 4-wide nodes whose child boxes are stored lane by lane (struct of arrays), so that one
+//! node's four slab tests are a handful of 4-lane operations; first-hit traversal visits
+//! children nearest entry first with a shrinking far clip. Each leaf holds at most four
+//! triangles as a [`Packet`] (`v0`, `v1 − v0`, `v2 − v0` lane by lane, the same values the
+//! per-sector [`Accel`] holds) tested by one four-lane `RtIntersectionLineTriangle`. Per
+//! slot it keeps the owner: sector and slot in that sector's [`Accel`]. The structure only
+//! *finds* triangles; `query.rs` puts them in RenderWare's callback order (sector order of
+//! the world walk, then the sector's [`Accel`] line key) and keeps the per-sector path
+//! wherever that order cannot be settled cheaply (ties at the nearest distance of a
+//! first-hit query).
 
 use glam::Vec4;
-use rw_core::types::{BBox, V3d};
+use rw_core::types::V3d;
 
 use super::accel::{build_bvh, Accel, Item, WNode};
-use crate::intersection::{sphere_triangle_unit_normal, RTINTSECEDGEEPS, RTINTSECEPSILON};
+use crate::intersection::{RTINTSECEDGEEPS, RTINTSECEPSILON};
 
 /// A 4-wide node: per lane (child) its box, and either a child node (`count == 0`) or a
 /// leaf of `count` triangles, [`Packet`] `child`. Lanes `n..4` are unused.
@@ -91,18 +91,6 @@ impl Ray4 {
         }
         (e.cmple(x).bitmask() & q.used(), e)
     }
-}
-
-/// The lanes of `q` whose boxes overlap `[inf, sup]` (inclusive).
-#[inline]
-fn overlap4(q: &QNode, inf: &[Vec4; 3], sup: &[Vec4; 3]) -> u32 {
-    let m = q.lo[0].cmple(sup[0])
-        & q.lo[1].cmple(sup[1])
-        & q.lo[2].cmple(sup[2])
-        & q.hi[0].cmpge(inf[0])
-        & q.hi[1].cmpge(inf[1])
-        & q.hi[2].cmpge(inf[2]);
-    m.bitmask() & q.used()
 }
 
 /// The triangles of one leaf (at most four) lane by lane for the line test: per axis
@@ -242,8 +230,7 @@ fn collapse(
     me as u32
 }
 
-/// Most triangles in one leaf (smaller than a sector's: sphere queries test fewer
-/// triangles outside the sphere's box).
+/// Most triangles in one leaf: one [`Packet`].
 const LEAF_MAX: usize = 4;
 
 /// Traversal stack depth: three pending siblings per level of a tree no deeper than the
@@ -256,65 +243,36 @@ pub(crate) struct WorldAccel {
     nodes: Vec<QNode>,
     /// Per leaf: its triangles for the line test.
     packets: Vec<Packet>,
-    /// Per slot: `[v0, v1, v2, unit normal]` (the normal NaN for degenerate triangles).
-    tri: Vec<[V3d; 4]>,
-    /// Per slot: owner and order key, together (one cache line per reported hit).
+    /// Per slot: owner.
     info: Vec<SlotInfo>,
-    /// Per sector: every vertex of its triangles lies inside both its cell and its collision
-    /// tree's box, so that a triangle the sphere/box test accepts is certainly in a sector
-    /// the per-sector path visits.
-    contained: Vec<bool>,
 }
 
-/// What a slot's hit report needs.
+/// The owner of a slot.
 #[derive(Debug, Clone, Copy)]
 struct SlotInfo {
-    /// The sphere/box order key: the sector's rank in the world's pre-order (left before
-    /// right, the order `sectors_in_bbox` lists sectors in) above the sector's
-    /// [`Accel::bbox_key`].
-    okey: u128,
     /// Sector index.
     sector: u32,
     /// Slot in the sector's [`Accel`].
     local: u32,
-    /// The original triangle index in its sector.
-    index: u32,
-}
-
-/// A sector as [`WorldAccel::build`] takes it.
-pub(crate) struct SectorInput<'a> {
-    pub(crate) accel: &'a Accel,
-    /// Rank in the world's pre-order.
-    pub(crate) rank: u32,
-    /// See [`WorldAccel`]'s `contained`.
-    pub(crate) contained: bool,
 }
 
 impl WorldAccel {
     /// Builds the structure over the sectors' per-sector structures (indexed like the
     /// world's sectors; `None` for sectors without collision data). `None` when there is no
     /// triangle at all.
-    pub(crate) fn build(sectors: &[Option<SectorInput<'_>>]) -> Option<WorldAccel> {
-        let total: usize = sectors.iter().flatten().map(|a| a.accel.len()).sum();
+    pub(crate) fn build(sectors: &[Option<&Accel>]) -> Option<WorldAccel> {
+        let total: usize = sectors.iter().flatten().map(|a| a.len()).sum();
         if total == 0 || total >= (1 << 24) {
             // WNode stores slot numbers as exact floats (< 2^24).
             return None;
         }
         let mut edges = Vec::with_capacity(total);
-        let mut tri = Vec::with_capacity(total);
         let mut owner = Vec::with_capacity(total);
-        let mut index = Vec::with_capacity(total);
-        let mut okey = Vec::with_capacity(total);
         let mut items = Vec::with_capacity(total);
-        for (si, input) in sectors.iter().enumerate() {
-            let Some(input) = input else { continue };
-            let acc = input.accel;
+        for (si, acc) in sectors.iter().enumerate() {
+            let Some(acc) = acc else { continue };
             for local in 0..acc.len() as u32 {
-                let (i, [v0, v1, v2]) = acc.triangle(local);
-                index.push(i as u32);
-                okey.push(
-                    (u128::from(input.rank) << 64) | u128::from(acc.bbox_key(local as usize)),
-                );
+                let (_, [v0, v1, v2]) = acc.triangle(local);
                 let lo = v0.min(v1).min(v2);
                 let hi = v0.max(v1).max(v2);
                 items.push(Item {
@@ -324,8 +282,10 @@ impl WorldAccel {
                     slot: edges.len() as u32,
                 });
                 edges.push(acc.edges(local));
-                tri.push([v0, v1, v2, sphere_triangle_unit_normal(v0, v1, v2)]);
-                owner.push((si as u32, local));
+                owner.push(SlotInfo {
+                    sector: si as u32,
+                    local,
+                });
             }
         }
         let (bin, order) = build_bvh(&mut items, LEAF_MAX);
@@ -341,46 +301,8 @@ impl WorldAccel {
         Some(WorldAccel {
             nodes,
             packets,
-            tri: src.iter().map(|&f| tri[orig(f)]).collect(),
-            info: src
-                .iter()
-                .map(|&f| {
-                    let o = orig(f);
-                    SlotInfo {
-                        okey: okey[o],
-                        sector: owner[o].0,
-                        local: owner[o].1,
-                        index: index[o],
-                    }
-                })
-                .collect(),
-            contained: sectors
-                .iter()
-                .map(|s| s.as_ref().is_some_and(|s| s.contained))
-                .collect(),
+            info: src.iter().map(|&f| owner[orig(f)]).collect(),
         })
-    }
-
-    /// Whether every slot of `hits` lies in a sector whose triangles are inside its cell
-    /// and tree box (see [`SectorInput::contained`]).
-    pub(crate) fn all_contained(&self, hits: &[(u32, V3d, f32)]) -> bool {
-        hits.iter()
-            .all(|h| self.contained[self.info[h.0 as usize].sector as usize])
-    }
-
-    /// The sphere/box order key of `slot` (sector pre-order rank, then the sector's key).
-    #[inline]
-    pub(crate) fn bbox_order(&self, slot: u32) -> u128 {
-        self.info[slot as usize].okey
-    }
-
-    /// (sector index, original triangle index, vertices) of `slot`.
-    #[inline]
-    pub(crate) fn triangle(&self, slot: u32) -> (u32, usize, [V3d; 3]) {
-        let s = slot as usize;
-        let t = &self.tri[s];
-        let i = &self.info[s];
-        (i.sector, i.index as usize, [t[0], t[1], t[2]])
     }
 
     /// (sector index, slot in the sector's [`Accel`]) of `slot`.
@@ -470,62 +392,6 @@ impl WorldAccel {
                         let j = hit.trailing_zeros() as usize;
                         hit &= hit - 1;
                         out.push((p.first + j as u32, d4[j]));
-                    }
-                } else if sp < STACK {
-                    stack[sp] = q.child[i];
-                    sp += 1;
-                }
-            }
-        }
-    }
-
-    /// Every slot among the leaves whose boxes overlap `b` that `test` accepts (given
-    /// `[v0, v1, v2, unit normal]`), with the test's normal and distance, into `out`
-    /// (unordered).
-    ///
-    /// With `ball` (centre, radius), nodes farther than the radius from the centre are
-    /// skipped as well (the caller passes a radius that any triangle its test accepts is
-    /// within).
-    pub(crate) fn bbox_all(
-        &self,
-        b: &BBox,
-        ball: Option<(V3d, f32)>,
-        mut test: impl FnMut(&[V3d; 4]) -> Option<(V3d, f32)>,
-        out: &mut Vec<(u32, V3d, f32)>,
-    ) {
-        out.clear();
-        let inf = [0, 1, 2].map(|a| Vec4::splat(b.inf[a]));
-        let sup = [0, 1, 2].map(|a| Vec4::splat(b.sup[a]));
-        let (c, r2) = match ball {
-            Some((c, r)) => (c, r * r),
-            None => (V3d::ZERO, f32::INFINITY),
-        };
-        let c = [0, 1, 2].map(|a| Vec4::splat(c[a]));
-        let r2 = Vec4::splat(r2);
-        let mut stack = [0u32; STACK];
-        let mut sp = 1usize;
-        while sp > 0 {
-            sp -= 1;
-            let q = &self.nodes[stack[sp] as usize];
-            let mut mask = overlap4(q, &inf, &sup);
-            if ball.is_some() {
-                // Squared distance from the centre to each lane's box.
-                let mut d2 = Vec4::ZERO;
-                for a in 0..3 {
-                    let g = (q.lo[a] - c[a]).max(c[a] - q.hi[a]).max(Vec4::ZERO);
-                    d2 += g * g;
-                }
-                mask &= d2.cmple(r2).bitmask();
-            }
-            while mask != 0 {
-                let i = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                if q.count[i] > 0 {
-                    let first = 4 * q.child[i];
-                    for s in first..first + u32::from(q.count[i]) {
-                        if let Some((nrm, d)) = test(&self.tri[s as usize]) {
-                            out.push((s, nrm, d));
-                        }
                     }
                 } else if sp < STACK {
                     stack[sp] = q.child[i];
