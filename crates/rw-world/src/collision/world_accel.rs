@@ -421,7 +421,7 @@ mod tests {
             x ^= x << 17;
             (x >> 40) as f32 / (1u64 << 24) as f32
         };
-        let mut v3 = |s: f32, unit: &mut dyn FnMut() -> f32| V3d::new(unit(), unit(), unit()) * s;
+        let v3 = |s: f32, unit: &mut dyn FnMut() -> f32| V3d::new(unit(), unit(), unit()) * s;
         let (mut hits, mut edge_hits, mut total) = (0, 0, 0);
         for k in 0..20_000 {
             let count = 1 + k % 4;
