@@ -272,6 +272,89 @@ fn bench(c: &mut Criterion) {
     let theirs: usize = sph.iter().map(|s| parry_sphere(&mesh, s)).sum();
     eprintln!("spheres: rwkit {ours} triangles, parry3d {theirs}");
 
+    // Interleaved ratios: on a shared machine the load drifts between criterion's separate
+    // measurements, so time rwkit and parry3d in alternation, 31 rounds of the 1,000
+    // queries each, and print the median (and range) of the per-round ratios.
+    let ratio = |name: &str, ours: &dyn Fn(), theirs: &dyn Fn()| {
+        let mut r = Vec::new();
+        let (mut to, mut tt) = (Vec::new(), Vec::new());
+        for _ in 0..31 {
+            let t0 = Instant::now();
+            ours();
+            let a = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            theirs();
+            let b = t0.elapsed().as_secs_f64();
+            r.push(b / a);
+            to.push(a);
+            tt.push(b);
+        }
+        for v in [&mut r, &mut to, &mut tt] {
+            v.sort_by(f64::total_cmp);
+        }
+        eprintln!(
+            "interleaved {name}: rwkit {:.1} K/s, parry3d {:.1} K/s, rwkit/parry3d median {:.2}x (range {:.2}-{:.2})",
+            1.0 / to[15],
+            1.0 / tt[15],
+            r[15],
+            r[0],
+            r[30]
+        );
+    };
+    for (name, rs) in &rays {
+        ratio(
+            &format!("{name} first hit"),
+            &|| {
+                for l in rs {
+                    black_box(cw.first_hit(l).unwrap());
+                }
+            },
+            &|| {
+                for l in rs {
+                    black_box(parry_first(&mesh, l));
+                }
+            },
+        );
+        ratio(
+            &format!("{name} all hits"),
+            &|| {
+                for l in rs {
+                    let mut n = 0u32;
+                    cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
+                        n += 1;
+                        ControlFlow::Continue(())
+                    })
+                    .unwrap();
+                    black_box(n);
+                }
+            },
+            &|| {
+                for l in rs {
+                    black_box(parry_all_hits(&mesh, l));
+                }
+            },
+        );
+    }
+    ratio(
+        "spheres",
+        &|| {
+            for s in &sph {
+                let mut n = 0u32;
+                cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
+                    n += 1;
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+                black_box(n);
+            }
+        },
+        &|| {
+            for s in &sph {
+                black_box(parry_sphere(&mesh, s));
+            }
+        },
+    );
+
     let mut g = c.benchmark_group("collision");
     g.sample_size(10);
     g.measurement_time(std::time::Duration::from_secs(3));

@@ -63,33 +63,6 @@ pub struct SphereTriangleHit {
 /// Tangency is accepted consistently (`|d| ≤ r`, R-ST-4). Degenerate triangles and NaN input
 /// are never hit.
 pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<SphereTriangleHit> {
-    sphere_triangle_normal(sphere, v0, v1, v2, sphere_triangle_unit_normal(v0, v1, v2))
-}
-
-/// Step 2 of [`sphere_triangle`] (`RtIntersectionSphereTriangle`) on its own: the unit
-/// normal `n / |n|` of `n = (v1−v0)×(v2−v0)`, or NaN in every lane for a degenerate
-/// triangle (`|n|² ≤ 0` or NaN), which [`sphere_triangle_normal`] never reports as a hit.
-#[inline]
-pub fn sphere_triangle_unit_normal(v0: V3d, v1: V3d, v2: V3d) -> V3d {
-    let n = (v1 - v0).cross(v2 - v0);
-    let len2 = n.length_squared();
-    if len2 <= 0.0 || len2.is_nan() {
-        return V3d::NAN;
-    }
-    n / len2.sqrt()
-}
-
-/// [`sphere_triangle`] (`RtIntersectionSphereTriangle`) with step 2 precomputed by
-/// [`sphere_triangle_unit_normal`]: the same operations on the same values, so the same
-/// answers bit for bit (the collision structures store the normal per triangle).
-#[inline]
-pub fn sphere_triangle_normal(
-    sphere: &Sphere,
-    v0: V3d,
-    v1: V3d,
-    v2: V3d,
-    nh: V3d,
-) -> Option<SphereTriangleHit> {
     let c = sphere.center;
     let r = sphere.radius;
     let vc = [v0 - c, v1 - c, v2 - c];
@@ -99,10 +72,13 @@ pub fn sphere_triangle_normal(
     if lo.cmpgt(V3d::splat(r)).any() || hi.cmplt(V3d::splat(-r)).any() {
         return None;
     }
-    // 2. Degenerate triangle: NaN normal from `sphere_triangle_unit_normal`.
-    if nh.is_nan() {
+    // 2. Degenerate triangle.
+    let n = (v1 - v0).cross(v2 - v0);
+    let len2 = n.length_squared();
+    if len2 <= 0.0 || len2.is_nan() {
         return None;
     }
+    let nh = n / len2.sqrt();
     // 3. Plane distance.
     let d = vc[0].dot(nh);
     if !(d >= -r && d <= r) {
@@ -249,56 +225,5 @@ mod tests {
         let n = V3d::splat(f32::NAN);
         assert!(line_triangle(n, V3d::Z, V3d::ZERO, V3d::X, V3d::Y).is_none());
         assert!(line_triangle(V3d::Z, n, V3d::ZERO, V3d::X, V3d::Y).is_none());
-    }
-
-    /// The prepared-normal sphere test gives `sphere_triangle`'s answers bit for bit, on
-    /// random, degenerate (zero area, collinear), huge and NaN triangles.
-    #[test]
-    fn sphere_triangle_normal_matches_sphere_triangle() {
-        let mut x = 0x9E37_79B9_7F4A_7C15u64;
-        let mut unit = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
-        };
-        let (mut hits, mut misses, mut degenerate) = (0, 0, 0);
-        for k in 0..20_000 {
-            let mut v = [V3d::ZERO; 3];
-            for p in &mut v {
-                *p = V3d::new(unit(), unit(), unit()) * 4.0;
-            }
-            match k % 8 {
-                0 => v[2] = v[1],
-                1 => v[2] = v[0],
-                4 => v[2] = v[0] + (v[1] - v[0]) * 2.0,
-                2 => v[1].x = f32::NAN,
-                3 => v[0] = V3d::splat(3e38),
-                _ => {}
-            }
-            let s = Sphere {
-                center: V3d::new(unit(), unit(), unit()) * 4.0,
-                radius: unit() * 1.5,
-            };
-            let a = sphere_triangle(&s, v[0], v[1], v[2]);
-            let nh = sphere_triangle_unit_normal(v[0], v[1], v[2]);
-            let b = sphere_triangle_normal(&s, v[0], v[1], v[2], nh);
-            let bits = |h: Option<SphereTriangleHit>| {
-                h.map(|h| (h.normal.to_array().map(f32::to_bits), h.distance.to_bits()))
-            };
-            assert_eq!(bits(a), bits(b), "{v:?} {s:?}");
-            match a {
-                Some(_) => hits += 1,
-                None => misses += 1,
-            }
-            if k % 8 < 2 {
-                degenerate += 1;
-                assert!(nh.is_nan() && a.is_none(), "degenerate {v:?}");
-            }
-        }
-        assert!(
-            hits > 1000 && misses > 1000 && degenerate > 0,
-            "{hits} {misses}"
-        );
     }
 }
