@@ -233,6 +233,9 @@ fn collapse(
 /// Most triangles in one leaf: one [`Packet`].
 const LEAF_MAX: usize = 4;
 
+/// Marks a first-hit stack entry as a leaf ([`Packet`] index) rather than a node.
+const LEAF_BIT: u32 = 1 << 31;
+
 /// Traversal stack depth: three pending siblings per level of a tree no deeper than the
 /// binary build's bound (see `accel::build_node`).
 const STACK: usize = 256;
@@ -327,40 +330,45 @@ impl WorldAccel {
             if te > *far {
                 continue;
             }
+            if ni & LEAF_BIT != 0 {
+                let p = &self.packets[(ni & !LEAF_BIT) as usize];
+                let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                // In slot order, as one test after the other.
+                while hit != 0 {
+                    let j = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    let d = d4[j];
+                    if d > *far {
+                        continue;
+                    }
+                    tie = best.is_some() && d == *far;
+                    best = Some(p.first + j as u32);
+                    *far = d;
+                }
+                continue;
+            }
             let q = &self.nodes[ni as usize];
             let (mut mask, e) = ray.slab(q, t0, *far);
-            // Hit lanes that are nodes, nearest entry last (popped first).
+            // Hit lanes (nodes and leaves), nearest entry last (popped first).
             let mut kids = [(0u32, 0f32); 4];
             let mut k = 0;
             while mask != 0 {
                 let i = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
-                if q.count[i] > 0 {
-                    let p = &self.packets[q.child[i] as usize];
-                    let (mut hit, d4) = p.line_test(ray.start, ray.delta);
-                    // In slot order, as one test after the other.
-                    while hit != 0 {
-                        let j = hit.trailing_zeros() as usize;
-                        hit &= hit - 1;
-                        let d = d4[j];
-                        if d > *far {
-                            continue;
-                        }
-                        tie = best.is_some() && d == *far;
-                        best = Some(p.first + j as u32);
-                        *far = d;
-                    }
+                let c = if q.count[i] > 0 {
+                    q.child[i] | LEAF_BIT
                 } else {
-                    // Insertion by entry, descending.
-                    let t = e[i];
-                    let mut j = k;
-                    while j > 0 && kids[j - 1].1 < t {
-                        kids[j] = kids[j - 1];
-                        j -= 1;
-                    }
-                    kids[j] = (q.child[i], t);
-                    k += 1;
+                    q.child[i]
+                };
+                // Insertion by entry, descending.
+                let t = e[i];
+                let mut j = k;
+                while j > 0 && kids[j - 1].1 < t {
+                    kids[j] = kids[j - 1];
+                    j -= 1;
                 }
+                kids[j] = (c, t);
+                k += 1;
             }
             for &c in &kids[..k] {
                 if sp < STACK {
