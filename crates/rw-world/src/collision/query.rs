@@ -362,7 +362,8 @@ impl<'w> CollisionWorld<'w> {
                     if s.tree.is_none() {
                         input.push(None);
                     } else {
-                        input.push(Some(s.accelerated()?.2));
+                        let (tree, _, acc) = s.accelerated()?;
+                        input.push(Some((acc, tree.bbox)));
                     }
                 }
                 WorldAccel::build(&input)
@@ -527,21 +528,19 @@ impl<'w> CollisionWorld<'w> {
         if tie || !(T_MIN..=T_MAX).contains(&far) {
             return false;
         }
-        let (si, local) = wa.owner(slot);
+        let (si, _) = wa.owner(slot);
         let id = SectorId(si);
         let cell = self.walk.sector_bbox(id);
         let at = start + delta * far;
         if at.cmplt(cell.inf).any() || at.cmpgt(cell.sup).any() {
             return false;
         }
-        let Some((tree, _, acc)) = self.sectors[si as usize].accelerated() else {
-            return false;
-        };
-        let tpad = line_pad(start, delta, &tree.bbox);
-        if clip_line_to_bbox(start, delta, &tree.bbox, tpad, T_MIN, far).is_none() {
+        let tree_box = wa.tree_box(si);
+        let tpad = line_pad(start, delta, tree_box);
+        if clip_line_to_bbox(start, delta, tree_box, tpad, T_MIN, far).is_none() {
             return false;
         }
-        let (index, v) = acc.triangle(local);
+        let (index, v) = wa.triangle(slot);
         let ct = CollisionTriangle {
             normal: unit_normal(&v),
             point: v[0],

@@ -16,7 +16,7 @@
 //! first-hit query).
 
 use glam::Vec4;
-use rw_core::types::V3d;
+use rw_core::types::{BBox, V3d};
 
 use super::accel::{build_bvh, Accel, Item, WNode};
 use crate::intersection::{RTINTSECEDGEEPS, RTINTSECEPSILON};
@@ -248,6 +248,10 @@ pub(crate) struct WorldAccel {
     packets: Vec<Packet>,
     /// Per slot: owner.
     info: Vec<SlotInfo>,
+    /// Per slot: the vertices (a first hit's report, without touching the sector's data).
+    verts: Vec<[V3d; 3]>,
+    /// Per sector: its collision tree's box (empty box for sectors without).
+    tree_box: Vec<BBox>,
 }
 
 /// The owner of a slot.
@@ -257,14 +261,16 @@ struct SlotInfo {
     sector: u32,
     /// Slot in the sector's [`Accel`].
     local: u32,
+    /// The original triangle index in its sector.
+    index: u32,
 }
 
 impl WorldAccel {
-    /// Builds the structure over the sectors' per-sector structures (indexed like the
-    /// world's sectors; `None` for sectors without collision data). `None` when there is no
-    /// triangle at all.
-    pub(crate) fn build(sectors: &[Option<&Accel>]) -> Option<WorldAccel> {
-        let total: usize = sectors.iter().flatten().map(|a| a.len()).sum();
+    /// Builds the structure over the sectors' per-sector structures and tree boxes
+    /// (indexed like the world's sectors; `None` for sectors without collision data).
+    /// `None` when there is no triangle at all.
+    pub(crate) fn build(sectors: &[Option<(&Accel, BBox)>]) -> Option<WorldAccel> {
+        let total: usize = sectors.iter().flatten().map(|a| a.0.len()).sum();
         if total == 0 || total >= (1 << 24) {
             // WNode stores slot numbers as exact floats (< 2^24).
             return None;
@@ -272,10 +278,12 @@ impl WorldAccel {
         let mut edges = Vec::with_capacity(total);
         let mut owner = Vec::with_capacity(total);
         let mut items = Vec::with_capacity(total);
-        for (si, acc) in sectors.iter().enumerate() {
-            let Some(acc) = acc else { continue };
+        let mut verts = Vec::with_capacity(total);
+        for (si, input) in sectors.iter().enumerate() {
+            let Some((acc, _)) = input else { continue };
             for local in 0..acc.len() as u32 {
-                let (_, [v0, v1, v2]) = acc.triangle(local);
+                let (index, [v0, v1, v2]) = acc.triangle(local);
+                verts.push([v0, v1, v2]);
                 let lo = v0.min(v1).min(v2);
                 let hi = v0.max(v1).max(v2);
                 items.push(Item {
@@ -288,6 +296,7 @@ impl WorldAccel {
                 owner.push(SlotInfo {
                     sector: si as u32,
                     local,
+                    index: index as u32,
                 });
             }
         }
@@ -305,7 +314,33 @@ impl WorldAccel {
             nodes,
             packets,
             info: src.iter().map(|&f| owner[orig(f)]).collect(),
+            verts: src.iter().map(|&f| verts[orig(f)]).collect(),
+            tree_box: sectors
+                .iter()
+                .map(|s| {
+                    s.as_ref().map_or(
+                        BBox {
+                            sup: V3d::splat(f32::NEG_INFINITY),
+                            inf: V3d::splat(f32::INFINITY),
+                        },
+                        |s| s.1,
+                    )
+                })
+                .collect(),
         })
+    }
+
+    /// (original triangle index, vertices) of `slot`.
+    #[inline]
+    pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
+        let s = slot as usize;
+        (self.info[s].index as usize, self.verts[s])
+    }
+
+    /// The collision tree box of sector `si`.
+    #[inline]
+    pub(crate) fn tree_box(&self, si: u32) -> &BBox {
+        &self.tree_box[si as usize]
     }
 
     /// (sector index, slot in the sector's [`Accel`]) of `slot`.
