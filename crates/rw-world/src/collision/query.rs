@@ -335,9 +335,9 @@ impl<'w> CollisionWorld<'w> {
         }
     }
 
-    /// Builds the query acceleration structures now (per sector, then world-wide for lines) instead
-    /// of on the first query that needs them. Optional: queries give the same answers
-    /// either way. (Part of preparing `RpCollisionWorldForAllIntersections`.)
+    /// Builds the query acceleration structures now (per sector, then world-wide for
+    /// lines) instead of on the first query that needs them. Optional: queries give the
+    /// same answers either way. (Part of preparing `RpCollisionWorldForAllIntersections`.)
     pub fn prepare(&self) {
         let _ = self.world_accel();
     }
@@ -1105,8 +1105,9 @@ mod tests {
     /// same first hit; same prefix on `Break`) over thousands of lines, on a scene with
     /// degenerate triangles (zero area, collinear, repeated vertices), a unit grid (hits
     /// exactly on shared edges and vertices, lines lying in the grid's plane) and
-    /// duplicates; most first hits are settled by the world-wide path itself; NaN lines are
-    /// still rejected.
+    /// duplicates; a good part (> 30 %) of the first hits is settled by the world-wide path
+    /// itself, the rest (ties, triangles outside their cell) falls back; NaN lines are still
+    /// rejected.
     #[test]
     fn world_accel_matches_per_sector_and_plain_paths() {
         let mut t = scene();
@@ -1133,7 +1134,7 @@ mod tests {
                 0 => rng.v(110.0) - V3d::splat(5.0),
                 // Parallel to the grid plane (y = 50), in it or just off it.
                 1 => {
-                    let y = [50.0, 50.0 + 1e-6, 49.99][k % 3];
+                    let y = [50.0, 50.0 + 1e-6, 49.99][(k / 6) % 3];
                     let a2 = V3d::new(a.x, y, a.z);
                     lines.push(Line::new(a2, V3d::new(b_x(k), y, 60.0 - a.z)));
                     continue;
