@@ -12,8 +12,10 @@
 //! * `sphere`: spheres of radius 2–6 centred near the terrain surface, all triangles touched.
 //!
 //! rwkit: `CollisionWorld::first_hit` (front-to-back walk with far clip) and
-//! `for_all_intersections` (every hit, one-sided R-LT test); parry3d: `cast_local_ray`
-//! (nearest hit) and a BVH leaf walk with `Triangle::cast_local_ray` per leaf (every hit);
+//! `for_all_intersections` (every hit, one-sided R-LT test); parry3d, with the same
+//! one-sided semantics: `cast_local_ray_with_culling(IgnoreBackfaces)` (nearest front-face
+//! hit; `parry3d_first_twosided` is the two-sided `cast_local_ray`, for reference) and a BVH
+//! leaf walk with a front-face check and `Triangle::cast_local_ray` per leaf (every hit);
 //! spheres: `Bvh::intersect_aabb` + `Triangle::distance_to_local_point ≤ r`.
 
 use std::hint::black_box;
@@ -21,7 +23,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::query::{PointQuery, Ray, RayCast, RayCullingMode};
 use parry3d::shape::TriMesh;
 use rw_core::frustum::{CameraProjection, CameraView};
 use rw_core::types::{BBox, RwMatrix, Sphere, V2d, V3d};
@@ -155,15 +157,19 @@ fn parry_all_hits(mesh: &TriMesh, l: &Line) -> usize {
         .bvh()
         .leaves(|node| node.aabb().intersects_local_ray(&ray, 1.0))
     {
-        if mesh
-            .triangle(leaf)
-            .cast_local_ray(&ray, 1.0, true)
-            .is_some()
-        {
+        let t = mesh.triangle(leaf);
+        // Front faces only, as RenderWare (R-LT-1) and `RayCullingMode::IgnoreBackfaces`.
+        if t.scaled_normal().dot(ray.dir) < 0.0 && t.cast_local_ray(&ray, 1.0, true).is_some() {
             n += 1;
         }
     }
     n
+}
+
+/// parry3d's nearest front-face hit (the first hit RenderWare's one-sided test finds).
+fn parry_first(mesh: &TriMesh, l: &Line) -> Option<f32> {
+    mesh.cast_local_ray_with_culling(&parry_ray(l), 1.0, RayCullingMode::IgnoreBackfaces)
+        .map(|h| h.time_of_impact)
 }
 
 fn parry_sphere(mesh: &TriMesh, s: &Sphere) -> usize {
@@ -191,13 +197,24 @@ fn bench(c: &mut Criterion) {
     let t0 = Instant::now();
     let mesh = TriMesh::new(verts, idx).unwrap();
     let t_parry = t0.elapsed();
+    let t0 = Instant::now();
     let cw = CollisionWorld::new(&world);
+    let t_cw = t0.elapsed();
+    let t0 = Instant::now();
+    cw.prepare();
+    let t_prep = t0.elapsed();
+    // The per-sector structures alone (the previous query path), for comparison.
+    let mut cws = CollisionWorld::new(&world);
+    cws.set_world_accel(false);
+    cws.prepare();
     eprintln!(
-        "scene: {} triangles, {} sectors; world BSP {:.2?}, RpCollisionWorldBuildData {:.2?}, parry3d TriMesh::new {:.2?}",
+        "scene: {} triangles, {} sectors; world BSP {:.2?}, RpCollisionWorldBuildData {:.2?}, CollisionWorld::new {:.2?}, prepare (sector + world BVHs) {:.2?}, parry3d TriMesh::new {:.2?}",
         tris.len(),
         cw.walk().sectors().len(),
         t_bsp,
         t_tree,
+        t_cw,
+        t_prep,
         t_parry
     );
     let rays = [
@@ -224,7 +241,21 @@ fn bench(c: &mut Criterion) {
             .iter()
             .filter(|l| cw.first_hit(l).unwrap().is_some())
             .count();
-        eprintln!("{name} rays: rwkit {ours} front-face hits ({firsts} rays hit), parry3d {theirs} two-sided hits");
+        let pfirsts = rs
+            .iter()
+            .filter(|l| parry_first(&mesh, l).is_some())
+            .count();
+        let near = rs
+            .iter()
+            .filter(
+                |l| match (cw.first_hit(l).unwrap(), parry_first(&mesh, l)) {
+                    (Some(a), Some(b)) => (a.2 - b).abs() < 1e-4,
+                    (None, None) => true,
+                    _ => false,
+                },
+            )
+            .count();
+        eprintln!("{name} rays: rwkit {ours} front-face hits ({firsts} rays hit), parry3d {theirs} front-face hits ({pfirsts} rays hit); same first-hit distance (±1e-4) for {near} of {} rays", rs.len());
     }
     let ours: usize = sph
         .iter()
@@ -241,6 +272,89 @@ fn bench(c: &mut Criterion) {
     let theirs: usize = sph.iter().map(|s| parry_sphere(&mesh, s)).sum();
     eprintln!("spheres: rwkit {ours} triangles, parry3d {theirs}");
 
+    // Interleaved ratios: on a shared machine the load drifts between criterion's separate
+    // measurements, so time rwkit and parry3d in alternation, 31 rounds of the 1,000
+    // queries each, and print the median (and range) of the per-round ratios.
+    let ratio = |name: &str, ours: &dyn Fn(), theirs: &dyn Fn()| {
+        let mut r = Vec::new();
+        let (mut to, mut tt) = (Vec::new(), Vec::new());
+        for _ in 0..31 {
+            let t0 = Instant::now();
+            ours();
+            let a = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            theirs();
+            let b = t0.elapsed().as_secs_f64();
+            r.push(b / a);
+            to.push(a);
+            tt.push(b);
+        }
+        for v in [&mut r, &mut to, &mut tt] {
+            v.sort_by(f64::total_cmp);
+        }
+        eprintln!(
+            "interleaved {name}: rwkit {:.1} K/s, parry3d {:.1} K/s, rwkit/parry3d median {:.2}x (range {:.2}-{:.2})",
+            1.0 / to[15],
+            1.0 / tt[15],
+            r[15],
+            r[0],
+            r[30]
+        );
+    };
+    for (name, rs) in &rays {
+        ratio(
+            &format!("{name} first hit"),
+            &|| {
+                for l in rs {
+                    black_box(cw.first_hit(l).unwrap());
+                }
+            },
+            &|| {
+                for l in rs {
+                    black_box(parry_first(&mesh, l));
+                }
+            },
+        );
+        ratio(
+            &format!("{name} all hits"),
+            &|| {
+                for l in rs {
+                    let mut n = 0u32;
+                    cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
+                        n += 1;
+                        ControlFlow::Continue(())
+                    })
+                    .unwrap();
+                    black_box(n);
+                }
+            },
+            &|| {
+                for l in rs {
+                    black_box(parry_all_hits(&mesh, l));
+                }
+            },
+        );
+    }
+    ratio(
+        "spheres",
+        &|| {
+            for s in &sph {
+                let mut n = 0u32;
+                cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
+                    n += 1;
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+                black_box(n);
+            }
+        },
+        &|| {
+            for s in &sph {
+                black_box(parry_sphere(&mesh, s));
+            }
+        },
+    );
+
     let mut g = c.benchmark_group("collision");
     g.sample_size(10);
     g.measurement_time(std::time::Duration::from_secs(3));
@@ -254,7 +368,22 @@ fn bench(c: &mut Criterion) {
                 }
             })
         });
+        g.bench_function(BenchmarkId::new("rwkit_sector_first", name), |b| {
+            b.iter(|| {
+                for l in rs {
+                    black_box(cws.first_hit(l).unwrap());
+                }
+            })
+        });
         g.bench_function(BenchmarkId::new("parry3d_first", name), |b| {
+            b.iter(|| {
+                for l in rs {
+                    black_box(parry_first(&mesh, l));
+                }
+            })
+        });
+        // Two-sided (stops at back faces too: less work, a different answer): for reference.
+        g.bench_function(BenchmarkId::new("parry3d_first_twosided", name), |b| {
             b.iter(|| {
                 for l in rs {
                     black_box(mesh.cast_local_ray(&parry_ray(l), 1.0, true));
@@ -266,6 +395,19 @@ fn bench(c: &mut Criterion) {
                 for l in rs {
                     let mut n = 0u32;
                     cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
+                        n += 1;
+                        ControlFlow::Continue(())
+                    })
+                    .unwrap();
+                    black_box(n);
+                }
+            })
+        });
+        g.bench_function(BenchmarkId::new("rwkit_sector_all", name), |b| {
+            b.iter(|| {
+                for l in rs {
+                    let mut n = 0u32;
+                    cws.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
                         n += 1;
                         ControlFlow::Continue(())
                     })
@@ -288,6 +430,19 @@ fn bench(c: &mut Criterion) {
             for s in &sph {
                 let mut n = 0u32;
                 cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
+                    n += 1;
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+                black_box(n);
+            }
+        })
+    });
+    g.bench_function("rwkit_sector_sphere", |b| {
+        b.iter(|| {
+            for s in &sph {
+                let mut n = 0u32;
+                cws.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
                     n += 1;
                     ControlFlow::Continue(())
                 })

@@ -17,6 +17,7 @@ mod accel;
 pub mod query;
 pub mod stream;
 pub mod tree;
+mod world_accel;
 
 use rw_core::geometry::Geometry;
 use rw_core::types::{BBox, Sphere, V3d};

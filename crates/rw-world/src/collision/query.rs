@@ -17,6 +17,7 @@ use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
 use super::tree::{CollTree, SplitBounds};
+use super::world_accel::{Ray4, WorldAccel};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
     Result,
@@ -299,6 +300,10 @@ pub struct CollisionWorld<'w> {
     sectors: Vec<SectorData<'w>>,
     /// Walk the collision trees only (no [`Accel`]): the reference the tests compare with.
     plain: bool,
+    /// Per-sector [`Accel`] only (no [`WorldAccel`]): the second reference of the tests.
+    per_sector: bool,
+    /// Built on the first query (or [`CollisionWorld::prepare`]).
+    global: OnceLock<Option<WorldAccel>>,
 }
 
 impl<'w> CollisionWorld<'w> {
@@ -325,7 +330,45 @@ impl<'w> CollisionWorld<'w> {
             walk,
             sectors,
             plain: false,
+            per_sector: false,
+            global: OnceLock::new(),
         }
+    }
+
+    /// Builds the query acceleration structures now (per sector, then world-wide for
+    /// lines) instead of on the first query that needs them. Optional: queries give the
+    /// same answers either way. (Part of preparing `RpCollisionWorldForAllIntersections`.)
+    pub fn prepare(&self) {
+        let _ = self.world_accel();
+    }
+
+    /// Uses (`true`, the default) or not the world-wide structure; without it, queries use
+    /// the per-sector structures alone. Answers are the same either way; for comparisons.
+    #[doc(hidden)]
+    pub fn set_world_accel(&mut self, on: bool) {
+        self.per_sector = !on;
+    }
+
+    /// The world-wide structure, when every sector with a collision tree has a valid
+    /// per-sector [`Accel`].
+    fn world_accel(&self) -> Option<&WorldAccel> {
+        if self.plain || self.per_sector {
+            return None;
+        }
+        self.global
+            .get_or_init(|| {
+                let mut input = Vec::with_capacity(self.sectors.len());
+                for s in &self.sectors {
+                    if s.tree.is_none() {
+                        input.push(None);
+                    } else {
+                        let (tree, _, acc) = s.accelerated()?;
+                        input.push(Some((acc, tree.bbox)));
+                    }
+                }
+                WorldAccel::build(&input)
+            })
+            .as_ref()
     }
 
     /// The world's walking view.
@@ -357,6 +400,13 @@ impl<'w> CollisionWorld<'w> {
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {
+        if !brute {
+            if let Some(wa) = self.world_accel() {
+                if self.run_global(wa, p, clip, cb) {
+                    return;
+                }
+            }
+        }
         match p {
             Prim::Line { start, delta } => {
                 let pad = line_pad(*start, *delta, &self.walk.bbox());
@@ -429,6 +479,151 @@ impl<'w> CollisionWorld<'w> {
                             return;
                         }
                     }
+                }
+            }
+        }
+    }
+
+    /// The query on the world-wide structure, in the order of the per-sector path (see
+    /// [`super::world_accel`]); `false` when it cannot settle the answer and the per-sector
+    /// path must run instead (nothing has been reported then).
+    fn run_global<F>(&self, wa: &WorldAccel, p: &Prim, clip: bool, cb: &mut F) -> bool
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        // Spheres and boxes stay on the per-sector structures: their sector order is the
+        // same for every query, and measured, one world-wide hierarchy was no faster.
+        let Prim::Line { start, delta } = *p else {
+            return false;
+        };
+        let pad = line_pad(start, delta, &self.walk.bbox());
+        let ray = Ray4::new(start, delta, pad);
+        if clip {
+            self.global_first(wa, &ray, start, delta, cb)
+        } else {
+            self.global_line_all(wa, &ray, start, delta, cb);
+            true
+        }
+    }
+
+    /// The first hit along the line on the world-wide structure: `false` (nothing
+    /// reported) unless the nearest hit is unique and certainly reached by the per-sector
+    /// path — its point inside its sector's cell, so that the padded sector walk visits the
+    /// sector, and the line meets the sector's tree box before it.
+    fn global_first<F>(
+        &self,
+        wa: &WorldAccel,
+        ray: &Ray4,
+        start: V3d,
+        delta: V3d,
+        cb: &mut F,
+    ) -> bool
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let mut far = T_MAX;
+        let Some((slot, tie)) = wa.line_nearest(ray, T_MIN, &mut far) else {
+            return true;
+        };
+        if tie || !(T_MIN..=T_MAX).contains(&far) {
+            return false;
+        }
+        let (si, _) = wa.owner(slot);
+        let id = SectorId(si);
+        let cell = self.walk.sector_bbox(id);
+        let at = start + delta * far;
+        if at.cmplt(cell.inf).any() || at.cmpgt(cell.sup).any() {
+            return false;
+        }
+        let tree_box = wa.tree_box(si);
+        let tpad = line_pad(start, delta, tree_box);
+        if clip_line_to_bbox(start, delta, tree_box, tpad, T_MIN, far).is_none() {
+            return false;
+        }
+        let (index, v) = wa.triangle(slot);
+        let ct = CollisionTriangle {
+            normal: unit_normal(&v),
+            point: v[0],
+            index,
+            vertices: v,
+        };
+        let _ = cb(id, &ct, far);
+        true
+    }
+
+    /// Every line hit on the world-wide structure, reported in the per-sector path's order:
+    /// sectors front to back as the padded sector walk visits them (hits in sectors it does
+    /// not visit, or whose tree box the line misses, dropped as that path never sees them),
+    /// then the sector's [`Accel`] line key.
+    fn global_line_all<F>(&self, wa: &WorldAccel, ray: &Ray4, start: V3d, delta: V3d, cb: &mut F)
+    where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let mut found = Vec::new();
+        wa.line_all(ray, T_MIN, T_MAX, &mut found);
+        if found.is_empty() {
+            return;
+        }
+        // (sector, slot in the sector's Accel, distance), grouped by sector.
+        let mut hits: Vec<(u32, u32, f32)> = found
+            .iter()
+            .map(|&(slot, d)| {
+                let (si, local) = wa.owner(slot);
+                (si, local, d)
+            })
+            .collect();
+        hits.sort_unstable_by_key(|h| (h.0, h.1));
+        let mut groups: Vec<(u32, usize, usize)> = Vec::new();
+        for (i, h) in hits.iter().enumerate() {
+            match groups.last_mut() {
+                Some(g) if g.0 == h.0 => g.2 = i + 1,
+                _ => groups.push((h.0, i, i + 1)),
+            }
+        }
+        let pad = line_pad(start, delta, &self.walk.bbox());
+        let mut left = groups.len();
+        let mut keyed: Vec<(u64, u32, f32)> = Vec::new();
+        for ls in self
+            .walk
+            .sectors_along_line_padded(start, start + delta, T_MIN, T_MAX, pad)
+        {
+            if left == 0 {
+                break;
+            }
+            let Ok(g) = groups.binary_search_by_key(&ls.sector.0, |g| g.0) else {
+                continue;
+            };
+            left -= 1;
+            let (si, a, b) = groups[g];
+            let Some((tree, bounds, acc)) = self.sectors[si as usize].accelerated() else {
+                continue;
+            };
+            let tpad = line_pad(start, delta, &tree.bbox);
+            let Some((t0, _)) = clip_line_to_bbox(start, delta, &tree.bbox, tpad, T_MIN, T_MAX)
+            else {
+                continue;
+            };
+            keyed.clear();
+            if b - a > 1 {
+                let sray = Ray::new(start, delta, tpad);
+                keyed.extend(hits[a..b].iter().map(|&(_, local, d)| {
+                    let k = acc.line_key(tree, bounds, local as usize, &sray, t0, T_MAX);
+                    (k, local, d)
+                }));
+                keyed.sort_unstable_by_key(|h| h.0);
+            } else {
+                keyed.push((0, hits[a].1, hits[a].2));
+            }
+            for &(_, local, d) in &keyed {
+                let (index, v) = acc.triangle(local);
+                let ct = CollisionTriangle {
+                    normal: unit_normal(&v),
+                    point: v[0],
+                    index,
+                    vertices: v,
+                };
+                if cb(ls.sector, &ct, d).is_break() {
+                    return;
                 }
             }
         }
@@ -903,5 +1098,116 @@ mod tests {
         }
         assert!(hits > 5000, "{hits} hits");
         assert!(ties > 100, "{ties} equal distances");
+    }
+
+    /// The world-wide line structure reports exactly what the per-sector structures and
+    /// the plain tree walk report (same triangles, order, distances, normals bit for bit;
+    /// same first hit; same prefix on `Break`) over thousands of lines, on a scene with
+    /// degenerate triangles (zero area, collinear, repeated vertices), a unit grid (hits
+    /// exactly on shared edges and vertices, lines lying in the grid's plane) and
+    /// duplicates; a good part (> 30 %) of the first hits is settled by the world-wide path
+    /// itself, the rest (ties, triangles outside their cell) falls back; NaN lines are still
+    /// rejected.
+    #[test]
+    fn world_accel_matches_per_sector_and_plain_paths() {
+        let mut t = scene();
+        let mut rng = Rng(0xDE6E);
+        for _ in 0..300 {
+            let a = rng.v(100.0);
+            let b = rng.v(100.0);
+            t.push([a, b, b]); // two equal vertices
+            t.push([a, a + (b - a) * 0.5, b]); // collinear
+            t.push([a, a, a]); // a point
+        }
+        let mut world = build_world(&t, 300, None);
+        world_build_data(&mut world).unwrap();
+        let fast = CollisionWorld::new(&world);
+        let mut sector = CollisionWorld::new(&world);
+        sector.set_world_accel(false);
+        let mut plain = CollisionWorld::new(&world);
+        plain.plain = true;
+        let wa = fast.world_accel().expect("world-wide structure");
+        let mut lines = Vec::new();
+        for k in 0..3000 {
+            let a = rng.v(110.0) - V3d::splat(5.0);
+            let b = match k % 6 {
+                0 => rng.v(110.0) - V3d::splat(5.0),
+                // Parallel to the grid plane (y = 50), in it or just off it.
+                1 => {
+                    let y = [50.0, 50.0 + 1e-6, 49.99][(k / 6) % 3];
+                    let a2 = V3d::new(a.x, y, a.z);
+                    lines.push(Line::new(a2, V3d::new(b_x(k), y, 60.0 - a.z)));
+                    continue;
+                }
+                // Vertical through grid vertices and edge midpoints.
+                2 => {
+                    let (i, j) = ((k / 6) % 31, (k / 186) % 31);
+                    let half = if k % 4 == 0 { 1.0 } else { 0.0 };
+                    let (x, z) = (i as f32 * 2.0 + half, j as f32 * 2.0);
+                    lines.push(Line::new(V3d::new(x, 70.0, z), V3d::new(x, 30.0, z)));
+                    continue;
+                }
+                // Axis-aligned.
+                3 => V3d::new(120.0 - a.x, a.y, a.z),
+                _ => a + (rng.v(2.0) - V3d::ONE) * 200.0,
+            };
+            lines.push(Line::new(a, b));
+        }
+        fn b_x(k: usize) -> f32 {
+            (k % 61) as f32
+        }
+        let (mut hits, mut settled, mut firsts) = (0, 0, 0);
+        for l in &lines {
+            let p = Intersection::Line(*l);
+            let a = all(&fast, &p);
+            assert_eq!(a, all(&sector, &p), "{l:?}");
+            assert_eq!(a, all(&plain, &p), "{l:?}");
+            hits += a.len();
+            let key = |x: Option<(SectorId, CollisionTriangle, f32)>| {
+                x.map(|(s, ct, d)| (s.index(), ct.index, d.to_bits(), ct.normal.to_array()))
+            };
+            let f = key(fast.first_hit(l).unwrap());
+            assert_eq!(f, key(sector.first_hit(l).unwrap()), "{l:?}");
+            assert_eq!(f, key(plain.first_hit(l).unwrap()), "{l:?}");
+            if f.is_some() {
+                firsts += 1;
+                let ray = Ray4::new(
+                    l.start,
+                    l.delta(),
+                    line_pad(l.start, l.delta(), &fast.walk.bbox()),
+                );
+                if fast.global_first(wa, &ray, l.start, l.delta(), &mut |_, _, _| {
+                    ControlFlow::Continue(())
+                }) {
+                    settled += 1;
+                }
+            }
+            if a.len() > 2 {
+                let mut got = Vec::new();
+                fast.for_all_intersections(&p, |s, ct, d| {
+                    rec(s, ct, d, &mut got);
+                    if got.len() == 2 {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+                .unwrap();
+                assert_eq!(got[..], a[..2]);
+            }
+        }
+        assert!(hits > 2500, "{hits} hits");
+        assert!(
+            settled * 10 > firsts * 3,
+            "{settled} of {firsts} first hits settled"
+        );
+        let nan = Line::new(V3d::new(f32::NAN, 0.0, 0.0), V3d::ONE);
+        assert!(fast.first_hit(&nan).is_err());
+        assert!(fast
+            .for_all_intersections(
+                &Intersection::Line(nan),
+                |_, _, _| ControlFlow::Continue(())
+            )
+            .is_err());
     }
 }

@@ -1,0 +1,550 @@
+//! A world-wide acceleration structure for line queries
+//! (`RpCollisionWorldForAllIntersections` with a LINE, and the first hit along a line) on a
+//! prepared [`super::CollisionWorld`] (not streamed; RenderWare has no equivalent).
+//!
+//! One binned-SAH BVH over the triangles of **every** sector with a valid collision tree,
+//! so that a line walks one hierarchy instead of one per sector on its path, collapsed into
+//! 4-wide nodes whose child boxes are stored lane by lane (struct of arrays), so that one
+//! node's four slab tests are a handful of 4-lane operations; first-hit traversal visits
+//! children nearest entry first with a shrinking far clip. Each leaf holds at most four
+//! triangles as a [`Packet`] (`v0`, `v1 − v0`, `v2 − v0` lane by lane, the same values the
+//! per-sector [`Accel`] holds) tested by one four-lane `RtIntersectionLineTriangle`. Per
+//! slot it keeps the owner: sector and slot in that sector's [`Accel`]. The structure only
+//! *finds* triangles; `query.rs` puts them in RenderWare's callback order (sector order of
+//! the world walk, then the sector's [`Accel`] line key) and keeps the per-sector path
+//! wherever that order cannot be settled cheaply (ties at the nearest distance of a
+//! first-hit query).
+
+use glam::Vec4;
+use rw_core::types::{BBox, V3d};
+
+use super::accel::{build_bvh, Accel, Item, WNode};
+use crate::intersection::{RTINTSECEDGEEPS, RTINTSECEPSILON};
+
+/// A 4-wide node: per lane (child) its box, and either a child node (`count == 0`) or a
+/// leaf of `count` triangles, [`Packet`] `child`. Lanes `n..4` are unused.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct QNode {
+    lo: [Vec4; 3],
+    hi: [Vec4; 3],
+    child: [u32; 4],
+    count: [u8; 4],
+    n: u8,
+}
+
+impl QNode {
+    const EMPTY: QNode = QNode {
+        lo: [Vec4::ZERO; 3],
+        hi: [Vec4::ZERO; 3],
+        child: [0; 4],
+        count: [0; 4],
+        n: 0,
+    };
+
+    /// Bit `i` set for each used lane.
+    #[inline]
+    fn used(&self) -> u32 {
+        (1u32 << self.n) - 1
+    }
+}
+
+/// A line prepared for 4-lane slab tests: `start + t·delta`, boxes grown by `pad`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ray4 {
+    /// The line's start and direction (what the triangle test takes).
+    pub(crate) start: V3d,
+    pub(crate) delta: V3d,
+    /// Per axis, splatted: `start + pad`, `start − pad`, `1/delta`.
+    lo_org: [Vec4; 3],
+    hi_org: [Vec4; 3],
+    inv: [Vec4; 3],
+}
+
+impl Ray4 {
+    pub(crate) fn new(start: V3d, delta: V3d, pad: f32) -> Ray4 {
+        let inv = V3d::ONE / delta;
+        let lo = start + V3d::splat(pad);
+        let hi = start - V3d::splat(pad);
+        Ray4 {
+            start,
+            delta,
+            lo_org: [0, 1, 2].map(|a| Vec4::splat(lo[a])),
+            hi_org: [0, 1, 2].map(|a| Vec4::splat(hi[a])),
+            inv: [0, 1, 2].map(|a| Vec4::splat(inv[a])),
+        }
+    }
+
+    /// The lanes of `q` whose grown boxes the line meets within `[t0, t1]` (bit mask) and
+    /// their entry parameters. As in the per-sector slab test, an axis with delta 0 gives
+    /// ±∞ or, for a start exactly on a grown plane, NaN (a miss), which loses no hit because
+    /// the padding exceeds the triangle test's tolerance.
+    #[inline]
+    fn slab(&self, q: &QNode, t0: f32, t1: f32) -> (u32, Vec4) {
+        let mut e = Vec4::splat(t0);
+        let mut x = Vec4::splat(t1);
+        for a in 0..3 {
+            let p = (q.lo[a] - self.lo_org[a]) * self.inv[a];
+            let r = (q.hi[a] - self.hi_org[a]) * self.inv[a];
+            e = e.max(p.min(r));
+            x = x.min(p.max(r));
+        }
+        (e.cmple(x).bitmask() & q.used(), e)
+    }
+}
+
+/// The triangles of one leaf (at most four) lane by lane for the line test: per axis
+/// `v0`, `v1 − v0`, `v2 − v0`; unused lanes are zero (a zero determinant, never a hit).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+struct Packet {
+    v0: [Vec4; 3],
+    e1: [Vec4; 3],
+    e2: [Vec4; 3],
+    /// First slot of the leaf (`4 ×` its index).
+    first: u32,
+    /// Number of triangles (lanes used).
+    count: u32,
+}
+
+impl Packet {
+    fn new(edges: &[[V3d; 3]], first: u32, count: u32) -> Packet {
+        let mut p = Packet {
+            v0: [Vec4::ZERO; 3],
+            e1: [Vec4::ZERO; 3],
+            e2: [Vec4::ZERO; 3],
+            first,
+            count,
+        };
+        for j in 0..count as usize {
+            let [v0, e1, e2] = edges[first as usize + j];
+            for a in 0..3 {
+                p.v0[a][j] = v0[a];
+                p.e1[a][j] = e1[a];
+                p.e2[a][j] = e2[a];
+            }
+        }
+        p
+    }
+
+    /// [`line_triangle_edges`] (`RtIntersectionLineTriangle`) on the four lanes at once:
+    /// the same operations in the same order per lane (IEEE single precision, no fused
+    /// multiply-add), so the same answers bit for bit. Returns the mask of lanes hit and the
+    /// distances.
+    #[inline]
+    fn line_test(&self, start: V3d, delta: V3d) -> (u32, Vec4) {
+        let [dx, dy, dz] = [0, 1, 2].map(|a| Vec4::splat(delta[a]));
+        let [e1x, e1y, e1z] = self.e1;
+        let [e2x, e2y, e2z] = self.e2;
+        // p = delta × e2
+        let px = dy * e2z - e2y * dz;
+        let py = dz * e2x - e2z * dx;
+        let pz = dx * e2y - e2x * dy;
+        let det = e1x * px + e1y * py + e1z * pz;
+        let mut ok = det.cmpgt(Vec4::splat(RTINTSECEPSILON));
+        let lo = -det * Vec4::splat(RTINTSECEDGEEPS);
+        let hi = det - lo;
+        let tx = Vec4::splat(start.x) - self.v0[0];
+        let ty = Vec4::splat(start.y) - self.v0[1];
+        let tz = Vec4::splat(start.z) - self.v0[2];
+        let u = tx * px + ty * py + tz * pz;
+        ok &= u.cmpge(lo) & u.cmple(hi);
+        // q = t × e1
+        let qx = ty * e1z - e1y * tz;
+        let qy = tz * e1x - e1z * tx;
+        let qz = tx * e1y - e1x * ty;
+        let v = dx * qx + dy * qy + dz * qz;
+        ok &= v.cmpge(lo) & (u + v).cmple(hi);
+        let tt = e2x * qx + e2y * qy + e2z * qz;
+        ok &= tt.cmpge(lo) & tt.cmple(hi);
+        (ok.bitmask() & ((1u32 << self.count) - 1), tt / det)
+    }
+}
+
+fn surface(n: &WNode) -> f32 {
+    let d = (n.hi() - n.lo()).max(glam::Vec3A::ZERO);
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
+/// Collapses binary node `b` (and its subtree) into 4-wide nodes appended to `out`: the
+/// inner child with the largest surface is opened until there are four children.
+fn collapse(
+    bin: &[WNode],
+    b: u32,
+    edges: &[[V3d; 3]],
+    out: &mut Vec<QNode>,
+    packets: &mut Vec<Packet>,
+    src: &mut Vec<u32>,
+) -> u32 {
+    let me = out.len();
+    out.push(QNode::EMPTY);
+    let n = &bin[b as usize];
+    let mut kids = [b; 4];
+    let mut k = 1;
+    if n.count() == 0 {
+        kids[0] = n.first();
+        kids[1] = n.first() + 1;
+        k = 2;
+        while k < 4 {
+            let open = (0..k)
+                .filter(|&i| bin[kids[i] as usize].count() == 0)
+                .max_by(|&i, &j| {
+                    surface(&bin[kids[i] as usize]).total_cmp(&surface(&bin[kids[j] as usize]))
+                });
+            let Some(i) = open else { break };
+            let f = bin[kids[i] as usize].first();
+            kids[i] = f;
+            kids[k] = f + 1;
+            k += 1;
+        }
+    }
+    let mut q = QNode::EMPTY;
+    q.n = k as u8;
+    for (i, &c) in kids.iter().take(k).enumerate() {
+        let cn = &bin[c as usize];
+        let (lo, hi) = (cn.lo(), cn.hi());
+        for a in 0..3 {
+            q.lo[a][i] = lo[a];
+            q.hi[a][i] = hi[a];
+        }
+        if cn.count() > 0 {
+            // Leaf `k` gets slots 4k.. (so that its slots follow from the lane alone).
+            let k = packets.len() as u32;
+            q.child[i] = k;
+            q.count[i] = cn.count() as u8;
+            let mut pk = Packet::new(edges, cn.first(), cn.count());
+            pk.first = 4 * k;
+            packets.push(pk);
+            for j in 0..4 {
+                src.push(if j < cn.count() {
+                    cn.first() + j
+                } else {
+                    u32::MAX
+                });
+            }
+        } else {
+            q.child[i] = collapse(bin, c, edges, out, packets, src);
+        }
+    }
+    out[me] = q;
+    me as u32
+}
+
+/// Most triangles in one leaf: one [`Packet`].
+const LEAF_MAX: usize = 4;
+
+/// Marks a first-hit stack entry as a leaf ([`Packet`] index) rather than a node.
+const LEAF_BIT: u32 = 1 << 31;
+
+/// Traversal stack depth: three pending siblings per level of a tree no deeper than the
+/// binary build's bound (see `accel::build_node`).
+const STACK: usize = 256;
+
+/// The world-wide structure (see the module documentation).
+#[derive(Debug, Clone)]
+pub(crate) struct WorldAccel {
+    nodes: Vec<QNode>,
+    /// Per leaf: its triangles for the line test.
+    packets: Vec<Packet>,
+    /// Per slot: owner.
+    info: Vec<SlotInfo>,
+    /// Per slot: the vertices (a first hit's report, without touching the sector's data).
+    verts: Vec<[V3d; 3]>,
+    /// Per sector: its collision tree's box (empty box for sectors without).
+    tree_box: Vec<BBox>,
+}
+
+/// The owner of a slot.
+#[derive(Debug, Clone, Copy)]
+struct SlotInfo {
+    /// Sector index.
+    sector: u32,
+    /// Slot in the sector's [`Accel`].
+    local: u32,
+    /// The original triangle index in its sector.
+    index: u32,
+}
+
+impl WorldAccel {
+    /// Builds the structure over the sectors' per-sector structures and tree boxes
+    /// (indexed like the world's sectors; `None` for sectors without collision data).
+    /// `None` when there is no triangle at all.
+    pub(crate) fn build(sectors: &[Option<(&Accel, BBox)>]) -> Option<WorldAccel> {
+        let total: usize = sectors.iter().flatten().map(|a| a.0.len()).sum();
+        if total == 0 || total >= (1 << 24) {
+            // WNode stores slot numbers as exact floats (< 2^24).
+            return None;
+        }
+        let mut edges = Vec::with_capacity(total);
+        let mut owner = Vec::with_capacity(total);
+        let mut items = Vec::with_capacity(total);
+        let mut verts = Vec::with_capacity(total);
+        for (si, input) in sectors.iter().enumerate() {
+            let Some((acc, _)) = input else { continue };
+            for local in 0..acc.len() as u32 {
+                let (index, [v0, v1, v2]) = acc.triangle(local);
+                verts.push([v0, v1, v2]);
+                let lo = v0.min(v1).min(v2);
+                let hi = v0.max(v1).max(v2);
+                items.push(Item {
+                    lo,
+                    hi,
+                    c: (lo + hi) * 0.5,
+                    slot: edges.len() as u32,
+                });
+                edges.push(acc.edges(local));
+                owner.push(SlotInfo {
+                    sector: si as u32,
+                    local,
+                    index: index as u32,
+                });
+            }
+        }
+        let (bin, order) = build_bvh(&mut items, LEAF_MAX);
+        drop(items);
+        let edges: Vec<[V3d; 3]> = order.iter().map(|&s| edges[s as usize]).collect();
+        let mut nodes = Vec::with_capacity(bin.len() / 2 + 1);
+        let mut packets = Vec::with_capacity(bin.len() / 2 + 1);
+        // Per final slot: the leaf-order slot it holds (u32::MAX: padding).
+        let mut src = Vec::with_capacity(2 * bin.len());
+        collapse(&bin, 0, &edges, &mut nodes, &mut packets, &mut src);
+        // Final slot -> original slot (padding: any, never reached).
+        let orig = |f: u32| order[if f == u32::MAX { 0 } else { f as usize }] as usize;
+        Some(WorldAccel {
+            nodes,
+            packets,
+            info: src.iter().map(|&f| owner[orig(f)]).collect(),
+            verts: src.iter().map(|&f| verts[orig(f)]).collect(),
+            tree_box: sectors
+                .iter()
+                .map(|s| {
+                    s.as_ref().map_or(
+                        BBox {
+                            sup: V3d::splat(f32::NEG_INFINITY),
+                            inf: V3d::splat(f32::INFINITY),
+                        },
+                        |s| s.1,
+                    )
+                })
+                .collect(),
+        })
+    }
+
+    /// (original triangle index, vertices) of `slot`.
+    #[inline]
+    pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
+        let s = slot as usize;
+        (self.info[s].index as usize, self.verts[s])
+    }
+
+    /// The collision tree box of sector `si`.
+    #[inline]
+    pub(crate) fn tree_box(&self, si: u32) -> &BBox {
+        &self.tree_box[si as usize]
+    }
+
+    /// (sector index, slot in the sector's [`Accel`]) of `slot`.
+    #[inline]
+    pub(crate) fn owner(&self, slot: u32) -> (u32, u32) {
+        let i = &self.info[slot as usize];
+        (i.sector, i.local)
+    }
+
+    /// The nearest line hits with distance `≤ *far` (the first hit's candidates): the slot
+    /// of one of them and whether another triangle has the same distance. Lowers `*far` to
+    /// the nearest distance. `[t0, *far]` bounds the slab tests.
+    pub(crate) fn line_nearest(&self, ray: &Ray4, t0: f32, far: &mut f32) -> Option<(u32, bool)> {
+        let mut best: Option<u32> = None;
+        let mut tie = false;
+        let mut stack = [(0u32, 0f32); STACK];
+        stack[0] = (0, t0);
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let (ni, te) = stack[sp];
+            if te > *far {
+                continue;
+            }
+            if ni & LEAF_BIT != 0 {
+                let p = &self.packets[(ni & !LEAF_BIT) as usize];
+                let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                // In slot order, as one test after the other.
+                while hit != 0 {
+                    let j = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    let d = d4[j];
+                    if d > *far {
+                        continue;
+                    }
+                    tie = best.is_some() && d == *far;
+                    best = Some(p.first + j as u32);
+                    *far = d;
+                }
+                continue;
+            }
+            let q = &self.nodes[ni as usize];
+            let (mut mask, e) = ray.slab(q, t0, *far);
+            // Hit lanes (nodes and leaves), nearest entry last (popped first).
+            let mut kids = [(0u32, 0f32); 4];
+            let mut k = 0;
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let c = if q.count[i] > 0 {
+                    q.child[i] | LEAF_BIT
+                } else {
+                    q.child[i]
+                };
+                // Insertion by entry, descending.
+                let t = e[i];
+                let mut j = k;
+                while j > 0 && kids[j - 1].1 < t {
+                    kids[j] = kids[j - 1];
+                    j -= 1;
+                }
+                kids[j] = (c, t);
+                k += 1;
+            }
+            for &c in &kids[..k] {
+                if sp < STACK {
+                    stack[sp] = c;
+                    sp += 1;
+                }
+            }
+        }
+        best.map(|s| (s, tie))
+    }
+
+    /// Every line hit (slot, distance) within the slab range `[t0, t1]`, into `out`
+    /// (unordered).
+    pub(crate) fn line_all(&self, ray: &Ray4, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
+        out.clear();
+        let mut stack = [0u32; STACK];
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let q = &self.nodes[stack[sp] as usize];
+            let (mut mask, _) = ray.slab(q, t0, t1);
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if q.count[i] > 0 {
+                    let p = &self.packets[q.child[i] as usize];
+                    let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                    while hit != 0 {
+                        let j = hit.trailing_zeros() as usize;
+                        hit &= hit - 1;
+                        out.push((p.first + j as u32, d4[j]));
+                    }
+                } else if sp < STACK {
+                    stack[sp] = q.child[i];
+                    sp += 1;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::intersection::line_triangle_edges;
+
+    /// The four-lane line test gives `line_triangle_edges`' answers bit for bit (hit or
+    /// not, distance), on random triangles and on the hard cases: lines in the triangle's
+    /// plane (parallel), hits exactly on shared edges and vertices of a unit grid, back
+    /// faces, degenerate (zero-area, collinear) triangles, NaN and huge values; and unused
+    /// lanes never hit.
+    #[test]
+    fn packet_line_test_matches_scalar_test() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let v3 = |s: f32, unit: &mut dyn FnMut() -> f32| V3d::new(unit(), unit(), unit()) * s;
+        let (mut hits, mut edge_hits, mut total) = (0, 0, 0);
+        for k in 0..20_000 {
+            let count = 1 + k % 4;
+            let mut tris = Vec::new();
+            for j in 0..count {
+                let mut t = [v3(4.0, &mut unit), v3(4.0, &mut unit), v3(4.0, &mut unit)];
+                match (k / 4 + j) % 9 {
+                    // Unit grid squares (shared edges and vertices) in z = 1.
+                    0 | 1 => {
+                        let (a, b) = ((unit() * 4.0) as i32 as f32, (unit() * 4.0) as i32 as f32);
+                        t = if (k + j) % 2 == 0 {
+                            [
+                                V3d::new(a, b, 1.0),
+                                V3d::new(a + 1.0, b, 1.0),
+                                V3d::new(a, b + 1.0, 1.0),
+                            ]
+                        } else {
+                            [
+                                V3d::new(a + 1.0, b, 1.0),
+                                V3d::new(a + 1.0, b + 1.0, 1.0),
+                                V3d::new(a, b + 1.0, 1.0),
+                            ]
+                        };
+                    }
+                    2 => t[2] = t[1],
+                    3 => t[2] = t[0] + (t[1] - t[0]) * 0.5,
+                    4 => t[1].y = f32::NAN,
+                    5 => t[0] = V3d::splat(3e38),
+                    _ => {}
+                }
+                tris.push(t);
+            }
+            let (start, delta) = match k % 5 {
+                // Through grid vertices / edges, downwards: both faces.
+                0 => {
+                    let (a, b) = (
+                        (unit() * 8.0) as i32 as f32 * 0.5,
+                        (unit() * 8.0) as i32 as f32 * 0.5,
+                    );
+                    let dz = if k % 10 == 0 { -3.0 } else { 3.0 };
+                    (V3d::new(a, b, 1.0 - dz * 0.5), V3d::new(0.0, 0.0, dz))
+                }
+                // In the grid's plane: parallel.
+                1 => (
+                    V3d::new(unit() * 4.0, unit() * 4.0, 1.0),
+                    V3d::new(3.0, 1.0, 0.0),
+                ),
+                _ => (
+                    v3(6.0, &mut unit) - V3d::ONE,
+                    v3(8.0, &mut unit) - V3d::splat(4.0),
+                ),
+            };
+            let edges: Vec<[V3d; 3]> = tris
+                .iter()
+                .map(|t| [t[0], t[1] - t[0], t[2] - t[0]])
+                .collect();
+            let p = Packet::new(&edges, 0, count as u32);
+            let (mask, d4) = p.line_test(start, delta);
+            for (j, e) in edges.iter().enumerate() {
+                let want = line_triangle_edges(start, delta, e[0], e[1], e[2]);
+                let got = (mask & (1 << j) != 0).then(|| d4[j]);
+                assert_eq!(
+                    want.map(f32::to_bits),
+                    got.map(f32::to_bits),
+                    "{:?} {start} {delta}",
+                    tris[j]
+                );
+                total += 1;
+                if want.is_some() {
+                    hits += 1;
+                    if k % 5 == 0 {
+                        edge_hits += 1;
+                    }
+                }
+            }
+            assert_eq!(mask >> count, 0, "unused lanes");
+        }
+        assert!(
+            hits > 300 && edge_hits > 100 && total > 40_000,
+            "{hits} {edge_hits} {total}"
+        );
+    }
+}
