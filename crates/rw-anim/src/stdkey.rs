@@ -18,6 +18,9 @@ use crate::anim::{
 };
 use crate::quat;
 
+#[cfg(target_arch = "x86_64")]
+mod avx;
+
 /// `rpHANIMSTDKEYFRAMETYPEID`.
 pub const STD_KEY_FRAME_TYPE_ID: i32 = 1;
 
@@ -180,55 +183,105 @@ fn interpolate_lanes(k1: &HAnimKeyFrame, k2: &HAnimKeyFrame, time: f32, o: &mut 
     );
 }
 
-/// What [`interpolate_nodes_cached`] derives from one node's keyframe pair: the rotations
-/// (the second along the shorter arc), the first translation and the difference, the first
-/// keyframe's time and the pair's time span — the values of [`interpolate`] that do not
-/// depend on the time, computed by the same operations.
+/// What [`interpolate_nodes_cached`] derives from the keyframe pair `(k1, k2)` — the
+/// time-independent values of [`interpolate`]'s linear branch, computed by the same
+/// operations — kept per second keyframe `k2`: the rotations (the second along the shorter
+/// arc), the first translation and the difference, the first keyframe's time and the pair's
+/// time span. As two 8-lane rows, `[q1, t1, k1.time]` and `[q2, t2 − t1, k2.time − k1.time]`,
+/// the blend of a frame is `first·u + second·v` with `u = (1 − α ×4, 1 ×4)` and `v = α`
+/// lane for lane: `q1·(1 − α) + q2·α` and `t1·1 + (t2 − t1)·α`, the products and sums of
+/// [`interpolate`] (`t1·1` is `t1`); laid out as an `RpHAnimInterpFrame` (`q`, then `t`; the
+/// last lane lands in its padding).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct StdPair {
-    q1: glam::Vec4,
-    q2: glam::Vec4,
+#[repr(C, align(32))]
+pub(crate) struct BlendLanes {
+    pub(crate) q1: glam::Vec4,
     /// `t1` and, in `w`, `k1.time`.
-    t1: glam::Vec4,
+    pub(crate) t1: glam::Vec4,
+    pub(crate) q2: glam::Vec4,
     /// `t2 − t1` and, in `w`, `k2.time − k1.time`.
-    dt: glam::Vec4,
-    /// The keyframe pair the entry was made for.
-    pair: [u32; 2],
-    kind: PairKind,
+    pub(crate) dt: glam::Vec4,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum PairKind {
-    /// `cos θ ≥ 0.999`: the linear blend, from the entry.
-    Linear,
-    /// As `Linear`, for keyframes at the same time: α = 1 (§8-A38).
-    LinearZeroSpan,
-    /// The spherical blend, from the keyframes.
-    Spherical,
-    /// A keyframe index out of range: the node's frame is left alone.
-    Missing,
-}
-
-impl StdPair {
-    const EMPTY: StdPair = StdPair {
+impl BlendLanes {
+    const ZERO: BlendLanes = BlendLanes {
         q1: glam::Vec4::ZERO,
-        q2: glam::Vec4::ZERO,
         t1: glam::Vec4::ZERO,
+        q2: glam::Vec4::ZERO,
         dt: glam::Vec4::ZERO,
-        pair: [u32::MAX; 2],
-        kind: PairKind::Missing,
     };
 
-    /// The entry for `pair` of `frames`.
+    /// The frame at `time`: `pair_alpha` from the lanes (1 for a span of zero, chosen
+    /// without a branch), then the blend — bit for bit [`interpolate`]'s linear branch.
     #[inline(always)]
-    fn new(frames: &[HAnimKeyFrame], pair: [u32; 2]) -> StdPair {
-        let (Some(k1), Some(k2)) = (frames.get(pair[0] as usize), frames.get(pair[1] as usize))
-        else {
-            return StdPair {
-                pair,
-                ..StdPair::EMPTY
-            };
+    fn blend(&self, time: f32) -> HAnimInterpFrame {
+        let span = self.dt.w;
+        let a = (time - self.t1.w) / span;
+        let a = if span == 0.0 { 1.0 } else { a };
+        HAnimInterpFrame {
+            q: Quat::from_vec4(self.q1 * (1.0 - a) + self.q2 * a),
+            t: (self.t1 + self.dt * a).truncate(),
+        }
+    }
+}
+
+/// A [`StdPairs::tags`] entry: no entry was made for this second keyframe.
+const UNBUILT: u32 = u32::MAX;
+/// A [`StdPairs::tags`] entry: the pair the entry was made for is spherical.
+const SPHERICAL: u32 = u32::MAX - 1;
+
+/// The standard scheme's [`PairCache`]: per keyframe of the animation, as second keyframe
+/// `k2` of a pair, the [`BlendLanes`] of the pair `(tags[k2], k2)` — made the first time a
+/// node plays the pair, kept while the animation plays (so a looping animation makes each
+/// entry once). A node's pair `(k1, k2)` is blended from the entry when `tags[k2] = k1`;
+/// other pairs are interpolated from the keyframes.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct StdPairs {
+    entries: Vec<BlendLanes>,
+    /// Per keyframe: the first keyframe its entry was made for, [`UNBUILT`] or [`SPHERICAL`].
+    tags: Vec<u32>,
+    /// Scratch: the nodes the blend from the entries left to the keyframes.
+    slow: Vec<u32>,
+}
+
+impl StdPairs {
+    /// Forgets every entry.
+    pub(crate) fn clear(&mut self) {
+        self.entries = Vec::new();
+        self.tags = Vec::new();
+    }
+
+    /// Entries for `num_frames` keyframes, none made yet.
+    fn reset(&mut self, num_frames: usize) {
+        self.entries.clear();
+        self.entries.resize(num_frames, BlendLanes::ZERO);
+        self.tags.clear();
+        self.tags.resize(num_frames, UNBUILT);
+    }
+
+    /// The frame of a node whose pair has no entry to blend from: makes the entry if there
+    /// is none for `k2` yet, else interpolates from the keyframes; `None` (the frame left
+    /// alone) for a pair out of range. Bit for bit [`interpolate`].
+    fn slow_frame(
+        &mut self,
+        frames: &[HAnimKeyFrame],
+        pair: [u32; 2],
+        time: f32,
+    ) -> Option<HAnimInterpFrame> {
+        let (k1, k2) = (frames.get(pair[0] as usize)?, frames.get(pair[1] as usize)?);
+        let (Some(tag), Some(entry)) = (
+            self.tags.get_mut(pair[1] as usize),
+            self.entries.get_mut(pair[1] as usize),
+        ) else {
+            let mut f = HAnimInterpFrame::default();
+            interpolate_lanes(k1, k2, time, &mut f);
+            return Some(f);
         };
+        if *tag != UNBUILT {
+            let mut f = HAnimInterpFrame::default();
+            interpolate_lanes(k1, k2, time, &mut f);
+            return Some(f);
+        }
         let q1 = glam::Vec4::from(k1.data.q);
         let q2 = glam::Vec4::from(k2.data.q);
         // `quat::dot`'s products and its left-to-right sum.
@@ -240,28 +293,28 @@ impl StdPair {
         } else {
             q2
         };
-        let (t1, t2) = (k1.data.t, k2.data.t);
-        StdPair {
-            q1,
-            q2,
-            t1: t1.extend(k1.time),
-            dt: (t2 - t1).extend(k2.time - k1.time),
-            pair,
-            kind: if c < 1.0 - SLERP_LINEAR_THRESHOLD {
-                PairKind::Spherical
-            } else if k2.time - k1.time == 0.0 {
-                PairKind::LinearZeroSpan
-            } else {
-                PairKind::Linear
-            },
+        if c < 1.0 - SLERP_LINEAR_THRESHOLD {
+            *tag = SPHERICAL;
+            return Some(slerp_cold(k1, k2, pair_alpha(k1.time, k2.time, time)));
         }
+        let (t1, t2) = (k1.data.t, k2.data.t);
+        *entry = BlendLanes {
+            q1,
+            t1: t1.extend(k1.time),
+            q2,
+            dt: (t2 - t1).extend(k2.time - k1.time),
+        };
+        *tag = pair[0];
+        Some(entry.blend(time))
     }
 }
 
-/// [`interpolate_nodes`] keeping each node's [`StdPair`] in `cache` (the interpolation loop
-/// of `RpHAnimHierarchyStdKeyFrameAddAnimTime`): a node whose keyframe pair is the one its
-/// entry was made for only computes `α = (time − t1)/(t2 − t1)` and the two linear blends
-/// from the entry; bit for bit the frames of [`interpolate`].
+/// [`interpolate_nodes`] with the entries of `cache` (the interpolation loop of
+/// `RpHAnimHierarchyStdKeyFrameAddAnimTime`), bit for bit the frames of [`interpolate`]: a
+/// node whose pair has an entry computes `α = (time − t1)/(t2 − t1)` and the linear blend
+/// from it (on x86-64 CPUs with AVX, detected at run time, as one 8-lane row per node, stored
+/// as the frame); the others — a pair seen for the first time, a spherical pair — are
+/// interpolated from the keyframes afterwards, making the entry when there is none.
 pub fn interpolate_nodes_cached(
     frames: &[HAnimKeyFrame],
     pairs: &[[u32; 2]],
@@ -269,32 +322,51 @@ pub fn interpolate_nodes_cached(
     out: &mut [HAnimInterpFrame],
     cache: &mut PairCache,
 ) {
+    interpolate_nodes_cached_with(frames, pairs, time, out, cache, true)
+}
+
+/// [`interpolate_nodes_cached`], with or without the CPU-specific blend.
+pub(crate) fn interpolate_nodes_cached_with(
+    frames: &[HAnimKeyFrame],
+    pairs: &[[u32; 2]],
+    time: f32,
+    out: &mut [HAnimInterpFrame],
+    cache: &mut PairCache,
+    cpu_specific: bool,
+) {
     let source = (frames.as_ptr() as usize, frames.len());
-    if cache.source != source || cache.std.len() != pairs.len() {
-        cache.std.clear();
-        cache.std.resize(pairs.len(), StdPair::EMPTY);
+    let c = &mut cache.std;
+    if cache.source != source || c.tags.len() != frames.len() {
+        c.reset(frames.len());
         cache.source = source;
     }
-    for ((pair, o), e) in pairs.iter().zip(out.iter_mut()).zip(cache.std.iter_mut()) {
-        if e.pair != *pair {
-            *e = StdPair::new(frames, *pair);
-        }
-        // `pair_alpha`, with its zero-span case decided when the entry was made.
-        let alpha = match e.kind {
-            PairKind::Linear => (time - e.t1.w) / e.dt.w,
-            PairKind::LinearZeroSpan => 1.0,
-            PairKind::Spherical => {
-                if let (Some(k1), Some(k2)) =
-                    (frames.get(pair[0] as usize), frames.get(pair[1] as usize))
-                {
-                    *o = slerp_cold(k1, k2, pair_alpha(k1.time, k2.time, time));
-                }
-                continue;
+    let n = pairs.len().min(out.len());
+    let (pairs, out) = (&pairs[..n], &mut out[..n]);
+    c.slow.clear();
+    #[cfg(target_arch = "x86_64")]
+    let done = cpu_specific && avx::blend(&c.entries, &c.tags, pairs, time, out, &mut c.slow);
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = {
+        let _ = cpu_specific;
+        false
+    };
+    if !done {
+        for (i, (p, o)) in pairs.iter().zip(out.iter_mut()).enumerate() {
+            let tag = c.tags.get(p[1] as usize).copied().unwrap_or(UNBUILT);
+            match c.entries.get(p[1] as usize) {
+                Some(e) if tag == p[0] && p[0] < SPHERICAL => *o = e.blend(time),
+                _ => c.slow.push(i as u32),
             }
-            PairKind::Missing => continue,
+        }
+    }
+    for k in 0..c.slow.len() {
+        let i = c.slow[k] as usize;
+        let (Some(&p), Some(o)) = (pairs.get(i), out.get_mut(i)) else {
+            continue;
         };
-        o.q = Quat::from_vec4(e.q1 * (1.0 - alpha) + e.q2 * alpha);
-        o.t = (e.t1 + e.dt * alpha).truncate();
+        if let Some(f) = c.slow_frame(frames, p, time) {
+            *o = f;
+        }
     }
 }
 

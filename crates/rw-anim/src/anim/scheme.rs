@@ -70,7 +70,7 @@ pub struct PairCache {
     /// The keyframe array the entries were made from (address, length).
     pub(crate) source: (usize, usize),
     /// Per node: the standard scheme's pair data.
-    pub(crate) std: Vec<crate::stdkey::StdPair>,
+    pub(crate) std: crate::stdkey::StdPairs,
 }
 
 impl PairCache {
