@@ -37,7 +37,8 @@ pub(super) fn blend(
         return false;
     }
     // SAFETY: the CPU has AVX and AVX2; `entries` and `tags`, `pairs` and `out` have the same
-    // lengths, and a frame is a 32-byte row (`FRAME_IS_ROW`).
+    // lengths, a frame is a 32-byte row (`FRAME_IS_ROW`), and `slow` is sized to the nodes
+    // before the loop writes at most one index per node into it.
     unsafe { blend_avx(entries, tags, pairs, time, out, slow) };
     true
 }
@@ -57,13 +58,22 @@ unsafe fn blend_avx(
     let zero1 = _mm_setzero_ps();
     let vt = _mm_set_ss(time);
     let o = out.as_mut_ptr() as *mut f32;
+    let (tag, entry) = (tags.as_ptr(), entries.as_ptr());
+    let num_tags = tags.len();
+    // The nodes left to the keyframes, written without growing `slow` in the loop (which
+    // would spill the loop's registers around the call).
+    slow.clear();
+    slow.resize(pairs.len(), 0);
+    let left = slow.as_mut_ptr();
+    let mut num_left = 0;
     for (i, &[k1, k2]) in pairs.iter().enumerate() {
         let k = k2 as usize;
-        if k >= tags.len() || *tags.get_unchecked(k) != k1 || k1 >= SPHERICAL {
-            slow.push(i as u32);
+        if k >= num_tags || *tag.add(k) != k1 || k1 >= SPHERICAL {
+            *left.add(num_left) = i as u32;
+            num_left += 1;
             continue;
         }
-        let e = entries.get_unchecked(k) as *const BlendLanes as *const f32;
+        let e = entry.add(k) as *const f32;
         // α = (time − k1.time) / span, or 1 for a span of zero (`pair_alpha`).
         let t1 = _mm_load_ss(e.add(7));
         let span = _mm_load_ss(e.add(15));
@@ -78,4 +88,5 @@ unsafe fn blend_avx(
         let r = _mm256_add_ps(_mm256_mul_ps(f, u), _mm256_mul_ps(s, v));
         _mm256_storeu_ps(o.add(8 * i), r);
     }
+    slow.truncate(num_left);
 }
