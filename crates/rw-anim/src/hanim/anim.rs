@@ -71,15 +71,17 @@ const ROOT: u32 = u32::MAX;
 /// made (the matrix stack walk of R-HT-2, so the results are those of the stack), and so is
 /// an order of the nodes by depth, which puts nodes that do not depend on each other side by
 /// side. A pose then is one pass over the nodes into a buffer the job owns (no allocation;
-/// on x86-64 CPUs with AVX, detected at run time, the pass works on two matrix rows per
-/// 256-bit instruction with the same operations per element),
+/// on x86-64 CPUs with AVX and FMA, detected at run time, the pass fuses each row's
+/// multiply-adds, see below),
 /// the parent's matrix read by index (the initial parent sits after the nodes), each local
 /// rotation computed as three vectors (diagonal, sums and differences of the off-diagonal
 /// products) and multiplied with SIMD rows. The arithmetic is RenderWare's
 /// row-vector product with the same operations in the same order as `RwMatrixMultiply`
 /// ([`RwMatrix::multiply`]) on the local matrices of [`crate::stdkey::apply`], so the
-/// matrices are bit for bit those of [`Hierarchy::update_matrices`] with those local
-/// matrices. Only the type flags differ: they follow `RwMatrixMultiply`'s rule (the type bits
+/// portable pass ([`PoseJob::run_portable`]) gives bit for bit the matrices of
+/// [`Hierarchy::update_matrices`] with those local matrices; the AVX + FMA pass rounds each
+/// row's multiply-adds once instead of twice and is within 1e-6 of each matrix's largest
+/// element of them. Only the type flags differ: they follow `RwMatrixMultiply`'s rule (the type bits
 /// both factors claim; local matrices claim orthonormal, as `RtQuatUnitConvertToMatrix`
 /// does) instead of being recomputed from the rows.
 #[derive(Debug, Clone)]
@@ -242,8 +244,9 @@ impl PoseJob {
     /// [`PoseJob::world`]) and are also written to `out` if given. Errors, before anything
     /// changes: `frames` or `out` of another length than the nodes.
     ///
-    /// On x86-64 CPUs with AVX (detected at run time) the pass runs in 256-bit lanes, with the
-    /// results of [`PoseJob::run_portable`] bit for bit.
+    /// On x86-64 CPUs with AVX and FMA (detected at run time) the pass runs with fused
+    /// multiply-adds: the results of [`PoseJob::run_portable`] to within 1e-6 of each
+    /// matrix's largest element, not bit for bit.
     pub fn run(
         &mut self,
         frames: &[HAnimInterpFrame],
@@ -811,7 +814,7 @@ mod tests {
             .collect();
         let parent = RwMatrix::translation(Vec3::new(3.0, 4.0, 5.0));
         let mut out = vec![RwMatrix::IDENTITY; 5];
-        job.run(&frames, &parent, Some(&mut out)).unwrap();
+        job.run_portable(&frames, &parent, Some(&mut out)).unwrap();
         let locals: Vec<RwMatrix> = frames.iter().map(crate::stdkey::apply).collect();
         let mut want = vec![RwMatrix::IDENTITY; 5];
         super::super::local_to_world(&f, &locals, &parent, &mut want).unwrap();
@@ -827,5 +830,91 @@ mod tests {
         assert_eq!(job.parent(0), None);
         assert!(job.run(&frames[..4], &parent, None).is_err());
         assert!(PoseJob::new(&[1, 1]).is_err());
+    }
+
+    /// Whether every element of `a` is within 1e-6 of `b`'s scale: its largest element, or
+    /// `extent` (the pose's largest translation element) if that is larger — a translation
+    /// that is a sum of larger ones cancelling out is only as exact as those.
+    fn close(a: &RwMatrix, b: &RwMatrix, extent: f32) -> bool {
+        let rows = |m: &RwMatrix| [m.right, m.up, m.at, m.pos];
+        let scale = rows(b)
+            .iter()
+            .map(|v| v.abs().max_element())
+            .fold(extent, f32::max);
+        rows(a)
+            .iter()
+            .zip(rows(b).iter())
+            .all(|(x, y)| (*x - *y).abs().max_element() <= 1e-6 * scale)
+    }
+
+    /// The CPU-specific pass (fused multiply-adds where the CPU has AVX and FMA) against the
+    /// portable one over random trees: every world matrix within 1e-6 of its largest
+    /// element, and the same flags; the portable pass is `local_to_world` of
+    /// `RpHAnimKeyFrameApply` bit for bit. A pass with one local element misplaced is not
+    /// close.
+    #[test]
+    fn cpu_specific_pass_is_within_1e6_of_the_portable_pass_on_random_trees() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        for tree in 0..200 {
+            let n = 1 + (tree * 7) % 70;
+            // Depth-first: each node's parent is on the path to the previous node, mostly
+            // the previous node itself (deep chains).
+            let mut path = vec![0i32];
+            let mut parents = vec![-1i32];
+            for i in 1..n as i32 {
+                let up = (rnd().abs() * 2.5) as usize;
+                path.truncate(path.len().saturating_sub(up).max(1));
+                parents.push(*path.last().unwrap());
+                path.push(i);
+            }
+            let f = super::super::node_flags_from_parents(&parents).unwrap();
+            let frames: Vec<HAnimInterpFrame> = (0..n)
+                .map(|_| HAnimInterpFrame {
+                    q: Quat::from_xyzw(rnd(), rnd(), rnd(), rnd() + 1.5).normalize(),
+                    t: Vec3::new(rnd() * 10.0, rnd() * 10.0, rnd() * 10.0),
+                })
+                .collect();
+            let parent = RwMatrix::translation(Vec3::new(rnd() * 100.0, rnd(), 3.0));
+            let mut job = PoseJob::new(&f).unwrap();
+            let (mut fast, mut portable) = (vec![RwMatrix::IDENTITY; n], vec![RwMatrix::IDENTITY; n]);
+            job.run(&frames, &parent, Some(&mut fast)).unwrap();
+            let fast_world = job.world().to_vec();
+            job.run_portable(&frames, &parent, Some(&mut portable)).unwrap();
+            let locals: Vec<RwMatrix> = frames.iter().map(crate::stdkey::apply).collect();
+            let mut want = vec![RwMatrix::IDENTITY; n];
+            super::super::local_to_world(&f, &locals, &parent, &mut want).unwrap();
+            let extent = portable
+                .iter()
+                .chain([&parent])
+                .map(|m| m.pos.abs().max_element())
+                .fold(0.0f32, f32::max);
+            for i in 0..n {
+                let (a, b, c) = (fast[i], portable[i], want[i]);
+                assert!(close(&a, &b, extent), "tree {tree} node {i}: {a:?} vs {b:?}");
+                let w = to_rw(&fast_world[i], a.flags);
+                assert!(close(&w, &b, extent), "tree {tree} node {i}");
+                assert_eq!(a.flags, b.flags);
+                assert_eq!(
+                    (b.right, b.up, b.at, b.pos),
+                    (c.right, c.up, c.at, c.pos),
+                    "tree {tree} node {i}"
+                );
+            }
+        }
+        // The test tells a misplaced element: swapping two elements of one row is far off.
+        let mut m = RwMatrix::translation(Vec3::new(1.0, 2.0, 3.0));
+        m.right = Vec3::new(0.6, 0.8, 0.0);
+        let mut swapped = m;
+        swapped.right = Vec3::new(0.8, 0.6, 0.0);
+        assert!(close(&m, &m, 0.0) && !close(&swapped, &m, 0.0));
+        let mut nudged = m;
+        nudged.pos.z += 2.0 * 1e-6 * 3.0;
+        assert!(!close(&nudged, &m, 0.0) && close(&nudged, &m, 10.0));
     }
 }

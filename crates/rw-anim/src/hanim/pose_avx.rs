@@ -1,6 +1,8 @@
-//! The pose job's pass ([`super::PoseJob`]) with AVX, chosen at run time: the same
-//! products and sums as the portable `compose`, in the same order, so every element is equal
-//! bit for bit.
+//! The pose job's pass ([`super::PoseJob`]) with AVX and FMA, chosen at run time: the
+//! products and sums of the portable `compose`, each row's multiply-adds fused (one rounding
+//! less per product), so every element is within a few units in the last place of the
+//! portable pass — 1e-6 of the matrix's largest element, tested — rather than equal bit for
+//! bit. CPUs with AVX but not FMA take the portable pass.
 //!
 //! A world matrix row is `px·a + py·b + pz·c` (plus the parent's translation for `pos`) with
 //! `px, py, pz` the parent's rows and `a, b, c` elements of the local matrix. The pass is
@@ -18,7 +20,7 @@ use rw_core::types::RwMatrix;
 use super::anim::Steps;
 use crate::stdkey::HAnimInterpFrame;
 
-/// Runs the pass with AVX if this CPU has it (returns whether it did): for each
+/// Runs the pass with AVX and FMA if this CPU has them (returns whether it did): for each
 /// `[node, parent slot]` step, `world[node] = local(frames[node]) × world[parent]`, and
 /// the world matrix into `out[node]` with `flags`. Nothing is done (and `true` returned)
 /// unless `world` holds `n + 1` matrices and `frames` and `out` `n` (the steps' node count).
@@ -29,14 +31,14 @@ pub(super) fn pass(
     out: Option<&mut [RwMatrix]>,
     flags: u32,
 ) -> bool {
-    if !is_x86_feature_detected!("avx") {
+    if !is_x86_feature_detected!("avx") || !is_x86_feature_detected!("fma") {
         return false;
     }
     let n = steps.n();
     let fits =
         frames.len() == n && world.len() == n + 1 && out.as_ref().is_none_or(|o| o.len() == n);
     if fits {
-        // SAFETY: the CPU has AVX; every step's node is below `n` and parent at most `n`
+        // SAFETY: the CPU has AVX and FMA; every step's node is below `n` and parent at most `n`
         // (`Steps`' invariant), and the lengths were checked above.
         unsafe { pass_avx(steps.as_slice(), world, frames, out, flags) };
     }
@@ -54,7 +56,7 @@ const PACKED_RW_MATRIX: bool = std::mem::offset_of!(RwMatrix, right) == 0
     && std::mem::size_of::<RwMatrix>() == 52;
 
 /// The pass; the caller has checked [`pass`]'s conditions.
-#[target_feature(enable = "avx")]
+#[target_feature(enable = "avx,fma")]
 unsafe fn pass_avx(
     steps: &[[u32; 2]],
     world: &mut [Affine3A],
@@ -93,7 +95,7 @@ struct Rows {
 
 impl Rows {
     #[inline]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx,fma")]
     unsafe fn load(a: &Affine3A) -> Rows {
         Rows {
             x: a.matrix3.x_axis.into(),
@@ -106,7 +108,7 @@ impl Rows {
     /// Stores the rows as the `Affine3A` at `a` (`repr(C)`: x, y, z, translation, 16 bytes
     /// each).
     #[inline]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx,fma")]
     unsafe fn store(&self, a: *mut Affine3A) {
         let p = a as *mut f32;
         _mm_storeu_ps(p, self.x);
@@ -116,7 +118,7 @@ impl Rows {
     }
 
     #[inline]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx,fma")]
     unsafe fn affine(&self) -> Affine3A {
         Affine3A {
             matrix3: Mat3A::from_cols(
@@ -131,7 +133,7 @@ impl Rows {
 
 /// The loop: `emit(node, world matrix)` for each step.
 #[inline]
-#[target_feature(enable = "avx")]
+#[target_feature(enable = "avx,fma")]
 unsafe fn steps_avx(
     steps: &[[u32; 2]],
     world: &mut [Affine3A],
@@ -184,10 +186,10 @@ macro_rules! broadcast {
 }
 
 /// `local × parent` of the portable `compose`: the same products and sums in the same
-/// order, each row `px·a + py·b + pz·c` (plus the parent's translation for `pos`) with the
+/// order, fused, each row `px·a + py·b + pz·c` (plus the parent's translation for `pos`) with the
 /// local elements `a, b, c` broadcast from `scratch`, where they are stored first.
 #[inline]
-#[target_feature(enable = "avx")]
+#[target_feature(enable = "avx,fma")]
 unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]) -> Rows {
     // The local rotation as in `compose`: (xx, yy, zz), (xy, yz, zx), (wx, wy, wz), then the
     // diagonal, the sums and the differences (lanes 0–2; lane 3 is never used).
@@ -209,11 +211,12 @@ unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]
     let s = scratch.as_ptr();
     let t = &f.t as *const Vec3;
     let Rows { x, y, z, t: pt } = *parent;
+    // Each row `px·a + py·b + pz·c` as fused multiply-adds, left to right.
     let row = |a: __m128, b: __m128, c: __m128| {
-        _mm_add_ps(
-            _mm_add_ps(_mm_mul_ps(x, a), _mm_mul_ps(y, b)),
-            _mm_mul_ps(z, c),
-        )
+        _mm_fmadd_ps(z, c, _mm_fmadd_ps(y, b, _mm_mul_ps(x, a)))
+    };
+    let row_from = |a: __m128, b: __m128, c: __m128, base: __m128| {
+        _mm_fmadd_ps(z, c, _mm_fmadd_ps(y, b, _mm_fmadd_ps(x, a, base)))
     };
     // right = (d.x, p.x, m.z), up = (m.x, d.y, p.y), at = (p.z, m.y, d.z),
     // pos = (t.x, t.y, t.z) + the parent's translation.
@@ -221,9 +224,6 @@ unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]
         x: row(broadcast!(s, 0), broadcast!(s, 16), broadcast!(s, 40)),
         y: row(broadcast!(s, 32), broadcast!(s, 4), broadcast!(s, 20)),
         z: row(broadcast!(s, 24), broadcast!(s, 36), broadcast!(s, 8)),
-        t: _mm_add_ps(
-            row(broadcast!(t, 0), broadcast!(t, 4), broadcast!(t, 8)),
-            pt,
-        ),
+        t: row_from(broadcast!(t, 0), broadcast!(t, 4), broadcast!(t, 8), pt),
     }
 }
