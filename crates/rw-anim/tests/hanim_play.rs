@@ -81,6 +81,29 @@ fn rows(m: &RwMatrix) -> [V3d; 4] {
     [m.right, m.up, m.at, m.pos]
 }
 
+/// The largest translation element of a pose and its initial parent: the scale of
+/// [`close`]'s tolerance for translations.
+fn extent(pose: &[RwMatrix], parent: &RwMatrix) -> f32 {
+    pose.iter()
+        .chain([parent])
+        .map(|m| m.pos.abs().max_element())
+        .fold(0.0, f32::max)
+}
+
+/// Whether every element of `a` is within 1e-6 of `b`'s scale — its largest element, or the
+/// pose's `extent` if larger: the tolerance of the pose job's fused multiply-add pass
+/// (AVX + FMA) against the portable pass (docs/decisions/pose3.md).
+fn close(a: &RwMatrix, b: &RwMatrix, extent: f32) -> bool {
+    let scale = rows(b)
+        .iter()
+        .map(|v| v.abs().max_element())
+        .fold(extent, f32::max);
+    rows(a)
+        .iter()
+        .zip(rows(b).iter())
+        .all(|(x, y)| (*x - *y).abs().max_element() <= 1e-6 * scale)
+}
+
 fn finite(m: &RwMatrix) -> bool {
     rows(m).iter().all(|v| v.is_finite())
 }
@@ -318,13 +341,10 @@ fn update_matrices_from_the_interpolated_frames() {
         play.update_matrices(&mut h, &mut frames).unwrap();
         let locals: Vec<RwMatrix> = play.frames().iter().map(stdkey::apply).collect();
         reference.update_matrices(&mut frames, &locals).unwrap();
-        for (a, b) in h
-            .matrix_array()
-            .unwrap()
-            .iter()
-            .zip(reference.matrix_array().unwrap())
-        {
-            assert_eq!(rows(a), rows(b), "step {step}");
+        let want = reference.matrix_array().unwrap();
+        let e = extent(want, &RwMatrix::IDENTITY);
+        for (a, b) in h.matrix_array().unwrap().iter().zip(want) {
+            assert!(close(a, b, e), "step {step}: {a:?} vs {b:?}");
             assert_eq!(a.flags, 3, "RwMatrixMultiply's flags: both orthonormal");
         }
     }
@@ -692,8 +712,8 @@ fn rand_quat(a: f32, b: f32, c: f32, d: f32) -> Quat {
 
 proptest! {
     /// The pose job equals the matrix stack walk (`local_to_world` on `RpHAnimKeyFrameApply`'s
-    /// local matrices) bit for bit on random trees and rotations, from any initial parent; its
-    /// CPU-specific pass (AVX) and its portable pass agree bit for bit.
+    /// local matrices) on random trees and rotations, from any initial parent: its portable
+    /// pass bit for bit, its CPU-specific pass (AVX + FMA) within 1e-6 of it ([`close`]).
     #[test]
     fn pose_job_equals_the_matrix_stack(
         parents in proptest::collection::vec(0usize..1000, 1..40),
@@ -729,10 +749,13 @@ proptest! {
         let mut portable = vec![RwMatrix::IDENTITY; n];
         PoseJob::new(&f).unwrap().run_portable(&frames, &initial, Some(&mut portable)).unwrap();
         let bits = |m: &RwMatrix| rows(m).map(|v| v.to_array().map(f32::to_bits));
+        let e = extent(&want, &initial);
         for i in 0..n {
-            prop_assert_eq!(rows(&got[i]), rows(&want[i]));
-            prop_assert_eq!(bits(&got[i]), bits(&portable[i]), "CPU-specific and portable pass");
-            prop_assert_eq!(job.world_matrix(i).map(|m| rows(&m)), Some(rows(&want[i])));
+            prop_assert_eq!(bits(&portable[i]), bits(&want[i]), "portable pass");
+            prop_assert!(close(&got[i], &portable[i], e), "CPU-specific and portable pass");
+            let w = job.world_matrix(i).unwrap();
+            prop_assert!(close(&w, &want[i], e));
+            prop_assert_eq!(w.flags, got[i].flags);
             prop_assert_eq!(job.parent(i), if par[i] < 0 { None } else { Some(par[i] as usize) });
         }
     }
@@ -1320,9 +1343,10 @@ fn corpus_hanimsub_sub_hierarchy_animations() {
 /// compiled in, the quick keyframe-pair search) gives the general
 /// `RtAnimInterpolatorAddAnimTime` frames bit for bit: hanim1 × anim0 (56 nodes, the pose
 /// benchmark's case) over two durations in 1/60 s steps, then through an animation switch, a
-/// backwards step and a wrap; and the pose job built on it gives, bit for bit, the matrices
-/// of `RpHAnimKeyFrameApply` + `Hierarchy::update_matrices` at every step (through the
-/// CPU-specific pass where the CPU has AVX).
+/// backwards step and a wrap; and the pose job built on it gives the matrices of
+/// `RpHAnimKeyFrameApply` + `Hierarchy::update_matrices` at every step: bit for bit through
+/// the portable pass, within 1e-6 ([`close`]) through the CPU-specific pass where the CPU has
+/// AVX and FMA.
 #[test]
 fn std_key_fast_path_is_bit_for_bit_the_general_path() {
     let Some(root) = corpus() else { return };
@@ -1369,16 +1393,25 @@ fn std_key_fast_path_is_bit_for_bit_the_general_path() {
         let mut portable = vec![RwMatrix::IDENTITY; n];
         job.run_portable(play.frames(), &parent, Some(&mut portable))
             .unwrap();
-        assert_eq!(job.world(), &world[..], "step {s}");
+        // The job keeps what it wrote to `out`, from either pass.
+        let affine_rows = |w: &glam::Affine3A| -> [V3d; 4] {
+            [
+                w.matrix3.x_axis.into(),
+                w.matrix3.y_axis.into(),
+                w.matrix3.z_axis.into(),
+                w.translation.into(),
+            ]
+        };
+        for i in 0..n {
+            assert_eq!(affine_rows(&world[i]), rows(&out[i]), "step {s}");
+            assert_eq!(affine_rows(&job.world()[i]), rows(&portable[i]), "step {s}");
+        }
+        let e = extent(&want, &parent);
         for ((a, b), c) in out.iter().zip(&want).zip(&portable) {
             assert_eq!(a.flags, c.flags);
+            assert!(close(a, c, e), "step {s}: {a:?} vs {c:?}");
             assert_eq!(
-                rows(a).map(|v| v.to_array().map(f32::to_bits)),
                 rows(c).map(|v| v.to_array().map(f32::to_bits)),
-                "step {s}"
-            );
-            assert_eq!(
-                rows(a).map(|v| v.to_array().map(f32::to_bits)),
                 rows(b).map(|v| v.to_array().map(f32::to_bits)),
                 "step {s}"
             );

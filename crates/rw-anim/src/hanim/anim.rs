@@ -882,10 +882,12 @@ mod tests {
                 .collect();
             let parent = RwMatrix::translation(Vec3::new(rnd() * 100.0, rnd(), 3.0));
             let mut job = PoseJob::new(&f).unwrap();
-            let (mut fast, mut portable) = (vec![RwMatrix::IDENTITY; n], vec![RwMatrix::IDENTITY; n]);
+            let (mut fast, mut portable) =
+                (vec![RwMatrix::IDENTITY; n], vec![RwMatrix::IDENTITY; n]);
             job.run(&frames, &parent, Some(&mut fast)).unwrap();
             let fast_world = job.world().to_vec();
-            job.run_portable(&frames, &parent, Some(&mut portable)).unwrap();
+            job.run_portable(&frames, &parent, Some(&mut portable))
+                .unwrap();
             let locals: Vec<RwMatrix> = frames.iter().map(crate::stdkey::apply).collect();
             let mut want = vec![RwMatrix::IDENTITY; n];
             super::super::local_to_world(&f, &locals, &parent, &mut want).unwrap();
@@ -896,7 +898,10 @@ mod tests {
                 .fold(0.0f32, f32::max);
             for i in 0..n {
                 let (a, b, c) = (fast[i], portable[i], want[i]);
-                assert!(close(&a, &b, extent), "tree {tree} node {i}: {a:?} vs {b:?}");
+                assert!(
+                    close(&a, &b, extent),
+                    "tree {tree} node {i}: {a:?} vs {b:?}"
+                );
                 let w = to_rw(&fast_world[i], a.flags);
                 assert!(close(&w, &b, extent), "tree {tree} node {i}");
                 assert_eq!(a.flags, b.flags);

@@ -212,9 +212,8 @@ unsafe fn compose(parent: &Rows, f: &HAnimInterpFrame, scratch: &mut [__m128; 3]
     let t = &f.t as *const Vec3;
     let Rows { x, y, z, t: pt } = *parent;
     // Each row `px·a + py·b + pz·c` as fused multiply-adds, left to right.
-    let row = |a: __m128, b: __m128, c: __m128| {
-        _mm_fmadd_ps(z, c, _mm_fmadd_ps(y, b, _mm_mul_ps(x, a)))
-    };
+    let row =
+        |a: __m128, b: __m128, c: __m128| _mm_fmadd_ps(z, c, _mm_fmadd_ps(y, b, _mm_mul_ps(x, a)));
     let row_from = |a: __m128, b: __m128, c: __m128, base: __m128| {
         _mm_fmadd_ps(z, c, _mm_fmadd_ps(y, b, _mm_fmadd_ps(x, a, base)))
     };
