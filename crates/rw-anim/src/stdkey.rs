@@ -555,7 +555,10 @@ mod tests {
     /// §3.7a Interpolate: the batched loops give `interpolate` bit for bit on every branch —
     /// linear (`cos θ ≥ 0.999`), spherical, the shorter-arc flip (negative dot), a pair of
     /// keyframes at the same time (α = 1, §8-A38), −0.0 dot (no flip) — and leave a node whose
-    /// pair is out of range alone; the cache follows pair changes and a new keyframe array.
+    /// pair is out of range alone, with and without the CPU-specific blend; the entries are
+    /// made once per second keyframe and reused (steps 1 and 2), a pair whose entry was made
+    /// for another first keyframe is interpolated from the keyframes, and a new keyframe
+    /// array starts over.
     #[test]
     fn interpolate_nodes_batched_and_cached_are_bit_for_bit_interpolate() {
         let s = 0.5f32.sqrt();
@@ -583,12 +586,28 @@ mod tests {
             t: Vec3::splat(9.0),
         };
         let mut cache = PairCache::default();
+        let mut portable_cache = PairCache::default();
         for (step, pairs) in pairs_list.iter().enumerate() {
             for time in [0.0f32, 0.25, 0.5, 0.9, 1.5] {
                 let mut batched = vec![sentinel; pairs.len()];
                 let mut cached = vec![sentinel; pairs.len()];
+                let mut portable = vec![sentinel; pairs.len()];
                 interpolate_nodes(&frames, pairs, time, &mut batched);
                 interpolate_nodes_cached(&frames, pairs, time, &mut cached, &mut cache);
+                // Without the CPU-specific blend: the same bits.
+                interpolate_nodes_cached_with(
+                    &frames,
+                    pairs,
+                    time,
+                    &mut portable,
+                    &mut portable_cache,
+                    false,
+                );
+                assert_eq!(
+                    portable.iter().map(bits).collect::<Vec<_>>(),
+                    cached.iter().map(bits).collect::<Vec<_>>(),
+                    "step {step} t {time}"
+                );
                 for (n, p) in pairs.iter().enumerate() {
                     let want = match (frames.get(p[0] as usize), frames.get(p[1] as usize)) {
                         (Some(k1), Some(k2)) => interpolate(k1, k2, time),
