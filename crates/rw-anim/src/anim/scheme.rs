@@ -62,14 +62,14 @@ impl<K> KeyFrame<K> {
 }
 
 /// Scratch an interpolator (`RtAnimInterpolator`) keeps for its scheme's interpolation loop
-/// ([`Scheme::interpolate_nodes_cached`]): what the standard HAnim scheme derives from each
-/// node's keyframe pair, for the animation it was filled from. Cleared when an animation is
-/// set; an entry is rebuilt whenever its node's pair differs from the one it was made for.
+/// ([`Scheme::interpolate_nodes_cached`]): what the standard HAnim scheme derives from the
+/// keyframe pairs the nodes play — one entry per second keyframe, made the first time a pair
+/// is played — for the animation it was filled from. Cleared when an animation is set.
 #[derive(Debug, Clone, Default)]
 pub struct PairCache {
     /// The keyframe array the entries were made from (address, length).
     pub(crate) source: (usize, usize),
-    /// Per node: the standard scheme's pair data.
+    /// The standard scheme's pair entries, per second keyframe.
     pub(crate) std: crate::stdkey::StdPairs,
 }
 
