@@ -59,6 +59,19 @@ pub struct SphereTriangleHit {
     pub distance: f32,
 }
 
+/// Step 2 of `RtIntersectionSphereTriangle` (R-ST-2): the unit normal
+/// `normalize((v1−v0)×(v2−v0))`, `None` for a degenerate triangle (zero or NaN length).
+/// [`sphere_triangle`] uses exactly this, so a copy computed ahead gives the same bits.
+#[inline]
+pub fn sphere_triangle_normal(v0: V3d, v1: V3d, v2: V3d) -> Option<V3d> {
+    let n = (v1 - v0).cross(v2 - v0);
+    let len2 = n.length_squared();
+    if len2 <= 0.0 || len2.is_nan() {
+        return None;
+    }
+    Some(n / len2.sqrt())
+}
+
 /// `RtIntersectionSphereTriangle`: the two-sided test of R-ST-2, steps 1–8 in order.
 /// Tangency is accepted consistently (`|d| ≤ r`, R-ST-4). Degenerate triangles and NaN input
 /// are never hit.
@@ -73,12 +86,7 @@ pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<Sph
         return None;
     }
     // 2. Degenerate triangle.
-    let n = (v1 - v0).cross(v2 - v0);
-    let len2 = n.length_squared();
-    if len2 <= 0.0 || len2.is_nan() {
-        return None;
-    }
-    let nh = n / len2.sqrt();
+    let nh = sphere_triangle_normal(v0, v1, v2)?;
     // 3. Plane distance.
     let d = vc[0].dot(nh);
     if !(d >= -r && d <= r) {

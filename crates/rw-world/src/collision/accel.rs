@@ -19,8 +19,10 @@
 use glam::{Vec3A, Vec4};
 use rw_core::types::{BBox, V3d};
 
+use super::sphere_lanes::SphereGroup;
 use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
 use crate::intersection::line_triangle_edges;
+use rw_core::types::Sphere;
 
 /// Most triangles in one leaf of a sector's structure.
 pub(super) const LEAF_MAX: usize = 8;
@@ -83,6 +85,11 @@ pub(crate) struct Accel {
     path: Vec<u32>,
     /// Per slot: the depth of the leaf.
     depth: Vec<u8>,
+    /// The slots lane by lane for the sphere pre-filter: each leaf's slots in groups of
+    /// four from `group[node]`.
+    groups: Vec<SphereGroup>,
+    /// Per node: its leaf's first group.
+    group: Vec<u32>,
 }
 
 /// A triangle hit in one sector: (order key, slot, unit normal, distance).
@@ -94,6 +101,27 @@ pub(super) struct Item {
     pub(super) hi: V3d,
     pub(super) c: V3d,
     pub(super) slot: u32,
+}
+
+impl Item {
+    /// The item of triangle `v` at `slot`. A NaN coordinate makes its axis unbounded
+    /// (`±∞`) and its centroid 0: `V3d::min`/`max` return the right operand when either is
+    /// NaN, so a NaN box would shrink the boxes of the nodes above it and hide the hits of
+    /// other triangles (docs/decisions/sphere4.md).
+    pub(super) fn new(v: [V3d; 3], slot: u32) -> Item {
+        let nan = |x: V3d| x.cmpne(x);
+        let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+        let bad = nan(v[0]) | nan(v[1]) | nan(v[2]);
+        let lo = V3d::select(bad, V3d::NEG_INFINITY, lo);
+        let hi = V3d::select(bad, V3d::INFINITY, hi);
+        let c = (lo + hi) * 0.5;
+        Item {
+            lo,
+            hi,
+            c: V3d::select(nan(c), V3d::ZERO, c),
+            slot,
+        }
+    }
 }
 
 fn grow(lo: &mut V3d, hi: &mut V3d, a: V3d, b: V3d) {
@@ -143,6 +171,8 @@ impl Accel {
             entry: Vec::new(),
             path: Vec::new(),
             depth: Vec::new(),
+            groups: Vec::new(),
+            group: Vec::new(),
         };
         let mut items = Vec::with_capacity(n);
         for (e, &(bits, d)) in path.iter().enumerate() {
@@ -155,14 +185,7 @@ impl Accel {
             ) else {
                 continue;
             };
-            let lo = v0.min(v1).min(v2);
-            let hi = v0.max(v1).max(v2);
-            items.push(Item {
-                lo,
-                hi,
-                c: (lo + hi) * 0.5,
-                slot: a.index.len() as u32,
-            });
+            items.push(Item::new([v0, v1, v2], a.index.len() as u32));
             a.edges.push([v0, v1 - v0, v2 - v0]);
             a.verts.push([v0, v1, v2]);
             a.index.push(i as u32);
@@ -182,6 +205,17 @@ impl Accel {
         a.entry = permute(&a.entry, &order);
         a.path = permute(&a.path, &order);
         a.depth = permute(&a.depth, &order);
+        a.group = vec![0; a.nodes.len()];
+        for (i, n) in a.nodes.iter().enumerate() {
+            if n.count() == 0 {
+                continue;
+            }
+            a.group[i] = a.groups.len() as u32;
+            let (f, c) = (n.first() as usize, n.count() as usize);
+            for ch in a.verts[f..f + c].chunks(4) {
+                a.groups.push(SphereGroup::new(ch));
+            }
+        }
         Some(a)
     }
 
@@ -272,6 +306,56 @@ impl Accel {
                 for s in n.first()..n.first() + n.count() {
                     if let Some((nrm, d)) = test(&self.verts[s as usize]) {
                         out.push((self.bbox_key(s as usize), s, nrm, d));
+                    }
+                }
+                continue;
+            }
+            for c in [n.first(), n.first() + 1] {
+                if overlap(&self.nodes[c as usize], inf, sup) && sp < stack.len() {
+                    stack[sp] = c;
+                    sp += 1;
+                }
+            }
+        }
+        out.sort_unstable_by_key(|h| h.0);
+    }
+
+    /// [`Accel::bbox_hits`] for a sphere: `cube` is its padded bounding cube, `test` the
+    /// scalar sphere test, given only the triangles the four-lane filter
+    /// ([`SphereGroup::candidates`]) keeps, so the hits are exactly those of `bbox_hits`.
+    pub(crate) fn sphere_hits(
+        &self,
+        s: &Sphere,
+        cube: &BBox,
+        mut test: impl FnMut(&[V3d; 3]) -> Option<(V3d, f32)>,
+        out: &mut Vec<Hit>,
+    ) {
+        out.clear();
+        let mut stack = [0u32; 64];
+        let mut sp = 1usize;
+        let (inf, sup) = (Vec3A::from(cube.inf), Vec3A::from(cube.sup));
+        if !overlap(&self.nodes[0], inf, sup) {
+            return;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let ni = stack[sp] as usize;
+            let n = &self.nodes[ni];
+            if n.count() > 0 {
+                let (first, count) = (n.first(), n.count());
+                let g0 = self.group[ni] as usize;
+                for (gi, g) in self.groups[g0..g0 + count.div_ceil(4) as usize]
+                    .iter()
+                    .enumerate()
+                {
+                    let mut m = g.candidates(s);
+                    while m != 0 {
+                        let k = m.trailing_zeros();
+                        m &= m - 1;
+                        let slot = first + 4 * gi as u32 + k;
+                        if let Some((nrm, d)) = test(&self.verts[slot as usize]) {
+                            out.push((self.bbox_key(slot as usize), slot, nrm, d));
+                        }
                     }
                 }
                 continue;
@@ -635,5 +719,83 @@ mod tests {
             total += got.len();
         }
         assert!(total > 500, "{total} hits");
+    }
+
+    /// The four-lane sphere path reports exactly the hits of the plain box walk with the
+    /// scalar test (same slots, order, normal and distance bits), hostile vertices,
+    /// degenerate triangles and exact tangency included.
+    #[test]
+    fn sphere_hits_equal_bbox_hits_bit_for_bit() {
+        use crate::intersection::sphere_triangle;
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for i in 0..30u16 {
+            for j in 0..30u16 {
+                let (x, z) = (f32::from(i), f32::from(j));
+                let y = ((x * 0.7).sin() + (z * 0.3).cos()) * 0.5;
+                verts.push(V3d::new(x, if (i + j) % 97 == 5 { f32::NAN } else { y }, z));
+            }
+        }
+        for i in 0..29u16 {
+            for j in 0..29u16 {
+                let a = i * 30 + j;
+                tris.push([a, a + 1, a + 30]);
+                tris.push([a + 1, a + 31, a + 30]);
+                if (i * j) % 13 == 1 {
+                    tris.push([a, a, a + 1]); // degenerate
+                }
+            }
+        }
+        let tree = build(&verts, &tris).unwrap();
+        let acc = Accel::build(&tree, &verts, &tris).unwrap();
+        let test = |s: &Sphere, v: &[V3d; 3]| {
+            sphere_triangle(s, v[0], v[1], v[2]).map(|h| (h.normal, h.distance / s.radius))
+        };
+        let bits = |h: &Hit| (h.0, h.1, h.2.to_array().map(f32::to_bits), h.3.to_bits());
+        let mut total = 0;
+        let mut spheres: Vec<Sphere> = (0..200)
+            .map(|k| {
+                let kf = k as f32;
+                Sphere {
+                    center: V3d::new(
+                        (kf * 0.37) % 29.0,
+                        (kf * 0.11) % 1.5 - 0.5,
+                        (kf * 0.73) % 29.0,
+                    ),
+                    radius: 0.25 + (kf * 0.13) % 3.0,
+                }
+            })
+            .collect();
+        // A sphere exactly tangent to the corner vertex (0, 0.5, 0) from below (R-ST-4,
+        // step 5); its triangles share nodes with NaN-vertex triangles.
+        spheres.push(Sphere {
+            center: V3d::new(0.0, -0.5, 0.0),
+            radius: 1.0,
+        });
+        for s in &spheres {
+            let r = s.radius * 1.001;
+            let cube = BBox {
+                sup: s.center + V3d::splat(r),
+                inf: s.center - V3d::splat(r),
+            };
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            acc.bbox_hits(&cube, |v| test(s, v), &mut want);
+            acc.sphere_hits(s, &cube, |v| test(s, v), &mut got);
+            let w: Vec<_> = want.iter().map(bits).collect();
+            let g: Vec<_> = got.iter().map(bits).collect();
+            assert_eq!(g, w, "sphere {s:?}");
+            // Both are the brute-force set.
+            let mut idx: Vec<usize> = got.iter().map(|h| acc.triangle(h.1).0).collect();
+            idx.sort_unstable();
+            let brute: Vec<usize> = (0..tris.len())
+                .filter(|&i| {
+                    let t = tris[i].map(|j| verts[usize::from(j)]);
+                    test(s, &t).is_some()
+                })
+                .collect();
+            assert_eq!(idx, brute, "sphere {s:?}");
+            total += got.len();
+        }
+        assert!(total > 1000, "{total} hits");
     }
 }

@@ -15,6 +15,7 @@
 
 mod accel;
 pub mod query;
+mod sphere_lanes;
 pub mod stream;
 pub mod tree;
 mod world_accel;

@@ -465,7 +465,12 @@ impl<'w> CollisionWorld<'w> {
                         if !bbox_overlap(&tree.bbox, &cube) {
                             continue;
                         }
-                        acc.bbox_hits(&cube, |v| test_triangle(p, v), &mut hits);
+                        match p {
+                            Prim::Sphere(s) => {
+                                acc.sphere_hits(s, &cube, |v| test_triangle(p, v), &mut hits)
+                            }
+                            _ => acc.bbox_hits(&cube, |v| test_triangle(p, v), &mut hits),
+                        }
                         if report(id, acc, p, &hits, cb).is_break() {
                             return;
                         }

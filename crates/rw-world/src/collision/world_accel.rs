@@ -284,14 +284,7 @@ impl WorldAccel {
             for local in 0..acc.len() as u32 {
                 let (index, [v0, v1, v2]) = acc.triangle(local);
                 verts.push([v0, v1, v2]);
-                let lo = v0.min(v1).min(v2);
-                let hi = v0.max(v1).max(v2);
-                items.push(Item {
-                    lo,
-                    hi,
-                    c: (lo + hi) * 0.5,
-                    slot: edges.len() as u32,
-                });
+                items.push(Item::new([v0, v1, v2], edges.len() as u32));
                 edges.push(acc.edges(local));
                 owner.push(SlotInfo {
                     sector: si as u32,
