@@ -348,12 +348,13 @@ impl Accel {
                     .iter()
                     .enumerate()
                 {
-                    let mut m = g.candidates(s);
+                    let left = count - 4 * gi as u32;
+                    let mut m = g.candidates(s) & ((1u32 << left.min(4)) - 1);
                     while m != 0 {
                         let k = m.trailing_zeros();
                         m &= m - 1;
                         let slot = first + 4 * gi as u32 + k;
-                        if let Some((nrm, d)) = test(&self.verts[slot as usize]) {
+                        if let Some((nrm, d)) = test(&g.triangle(k as usize)) {
                             out.push((self.bbox_key(slot as usize), slot, nrm, d));
                         }
                     }

@@ -1,42 +1,32 @@
 //! A four-lane pre-filter for `RtIntersectionSphereTriangle` (R-ST-2) over the leaves of a
 //! sector's [`super::accel::Accel`] (RenderWare has no equivalent; an in-memory speed-up).
 //!
-//! Four triangles are stored lane by lane: their vertices and the unit normal of step 2
-//! computed ahead by [`sphere_triangle_normal`] (NaN for a degenerate triangle and for the
-//! padding lanes). [`SphereGroup::candidates`] rejects a lane only when the scalar test
-//! certainly returns `None`:
-//!
-//! * step 1, the axis reject, as "all three `v − c` components of an axis `> r`" (or all
-//!   `< −r`), which is the scalar `min > r` whenever no component is NaN, and rejects
-//!   nothing otherwise;
-//! * step 3, the plane distance `(v0 − c)·n̂` outside `[−r, r]`, computed with the same
-//!   operations in the same order as the scalar `Vec3::dot`, so the same bits; a NaN normal
-//!   (degenerate, step 2) is rejected here too.
-//!
-//! Every lane that stays is then given to the scalar test itself, so hits, normals and
-//! distances are exactly those of [`sphere_triangle`](crate::intersection::sphere_triangle).
+//! Four triangles are stored lane by lane (their vertices; `+∞` in padding lanes), 36 bytes
+//! a triangle like the scalar copy, so the filter reads no more memory than the scalar
+//! test did. [`SphereGroup::candidates`] rejects a lane only when the scalar test
+//! certainly returns `None`: step 1, the axis reject, as "all three `v − c` components of
+//! an axis `> r`" (or all `< −r`), with `v − c` computed as in the scalar test. That is the
+//! scalar `min > r` whenever no component is NaN, and rejects nothing otherwise. Every lane
+//! that stays is given to the scalar test itself, with its vertices read back from the
+//! lanes ([`SphereGroup::triangle`], the same bits), so hits, normals and distances are
+//! exactly those of [`sphere_triangle`](crate::intersection::sphere_triangle).
 
 use glam::Vec4;
 use rw_core::types::{Sphere, V3d};
 
-use crate::intersection::sphere_triangle_normal;
-
-/// Four triangles lane by lane: `v[3·i + a]` is axis `a` of vertex `i`, `n[a]` axis `a` of
-/// the unit normal (192 bytes).
+/// Four triangles lane by lane: `v[3·i + a]` is axis `a` of vertex `i` (144 bytes).
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
+#[repr(C, align(16))]
 pub(crate) struct SphereGroup {
     v: [Vec4; 9],
-    n: [Vec4; 3],
 }
 
 impl SphereGroup {
-    /// The group of up to four triangles (more are ignored); missing lanes are padding
-    /// that is never a candidate.
+    /// The group of up to four triangles (more are ignored); missing lanes are padding at
+    /// `+∞`, never a candidate of a finite sphere.
     pub(crate) fn new(tris: &[[V3d; 3]]) -> SphereGroup {
         let mut g = SphereGroup {
-            v: [Vec4::splat(f32::NAN); 9],
-            n: [Vec4::splat(f32::NAN); 3],
+            v: [Vec4::splat(f32::INFINITY); 9],
         };
         for (k, t) in tris.iter().take(4).enumerate() {
             for (i, v) in t.iter().enumerate() {
@@ -44,15 +34,18 @@ impl SphereGroup {
                     g.v[3 * i + a][k] = v[a];
                 }
             }
-            let nh = sphere_triangle_normal(t[0], t[1], t[2]).unwrap_or(V3d::NAN);
-            for a in 0..3 {
-                g.n[a][k] = nh[a];
-            }
         }
         g
     }
 
-    /// Bit `k` set: lane `k` may be hit by `s` (steps 1–3 of R-ST-2 did not reject it).
+    /// The vertices of lane `k` (`k < 4`), as given to [`SphereGroup::new`].
+    #[inline]
+    pub(crate) fn triangle(&self, k: usize) -> [V3d; 3] {
+        let v = &self.v;
+        [0, 1, 2].map(|i| V3d::new(v[3 * i][k], v[3 * i + 1][k], v[3 * i + 2][k]))
+    }
+
+    /// Bit `k` set: lane `k` may be hit by `s` (step 1 of R-ST-2 did not reject it).
     #[inline]
     pub(crate) fn candidates(&self, s: &Sphere) -> u32 {
         let r = Vec4::splat(s.radius);
@@ -72,11 +65,8 @@ impl SphereGroup {
         let below = (ax.cmplt(nr) & bx.cmplt(nr) & cx.cmplt(nr))
             | (ay.cmplt(nr) & by.cmplt(nr) & cy.cmplt(nr))
             | (az.cmplt(nr) & bz.cmplt(nr) & cz.cmplt(nr));
-        // `Vec3::dot`: (x·x' + y·y') + z·z'.
-        let dist = ax * self.n[0] + ay * self.n[1] + az * self.n[2];
-        let near = dist.cmpge(nr) & dist.cmple(r);
         let far = above | below;
-        near.bitmask() & !far.bitmask() & 0xf
+        !far.bitmask() & 0xf
     }
 }
 
@@ -98,22 +88,15 @@ mod tests {
         }
     }
 
-    /// The normal in the lanes is the scalar test's step 2, bit for bit; a lane the filter
-    /// drops is never a scalar hit; and it does drop lanes (not a pass-through).
+    /// The lanes give back the vertices bit for bit; a lane the filter drops is never a
+    /// scalar hit; padding lanes are never candidates.
     fn check(tris: &[[V3d; 3]], spheres: &[Sphere]) -> (usize, usize) {
         let (mut kept, mut dropped) = (0, 0);
         for chunk in tris.chunks(4) {
             let g = SphereGroup::new(chunk);
             for (k, t) in chunk.iter().enumerate() {
-                let want = sphere_triangle_normal(t[0], t[1], t[2]);
-                let got = V3d::new(g.n[0][k], g.n[1][k], g.n[2][k]);
-                match want {
-                    Some(n) => assert_eq!(
-                        n.to_array().map(f32::to_bits),
-                        got.to_array().map(f32::to_bits)
-                    ),
-                    None => assert!(got.is_nan()),
-                }
+                let back = g.triangle(k).map(|v| v.to_array().map(f32::to_bits));
+                assert_eq!(back, t.map(|v| v.to_array().map(f32::to_bits)));
             }
             for s in spheres {
                 let m = g.candidates(s);
@@ -163,8 +146,9 @@ mod tests {
         );
     }
 
-    /// Exact tangency at a vertex, an edge and the face (R-ST-4: `≤ r` is a hit), in all
-    /// lanes; degenerate, NaN, infinite and huge triangles.
+    /// Exact tangency at a vertex, an edge and the face (R-ST-4: `≤ r` is a hit, and
+    /// `v − c = ±r` exactly at the step-1 boundary), in all lanes; degenerate, NaN,
+    /// infinite and huge triangles.
     #[test]
     fn edge_cases_match_the_scalar_test() {
         let t = [
@@ -192,7 +176,7 @@ mod tests {
                 assert_eq!(g.candidates(s) & (1 << k), 1 << k, "lane {k}: {s:?}");
             }
         }
-        // Just outside: a miss that the filter drops (the face case, step 3).
+        // Just outside: a miss that the filter drops (all three `z − c.z < −r`).
         let out = at(V3d::new(1.0, 1.0, 2.0 + 1e-6), 2.0);
         assert!(sphere_triangle(&out, t[0], t[1], t[2]).is_none());
         assert_eq!(SphereGroup::new(&[t]).candidates(&out), 0);
@@ -220,12 +204,7 @@ mod tests {
         all.extend([t; 3]);
         let (kept, _) = check(&all, &spheres);
         assert!(kept > 0);
-        for tri in &bad[..2] {
-            assert_eq!(
-                SphereGroup::new(&[*tri]).candidates(&spheres[0]),
-                0,
-                "{tri:?}"
-            );
-        }
+        // A NaN vertex is not rejected by the filter (the scalar test rejects it).
+        assert_eq!(SphereGroup::new(&bad[2..3]).candidates(&spheres[0]), 1);
     }
 }
