@@ -42,7 +42,11 @@ impl SphereGroup {
     #[inline]
     pub(crate) fn triangle(&self, k: usize) -> [V3d; 3] {
         let v = &self.v;
-        [0, 1, 2].map(|i| V3d::new(v[3 * i][k], v[3 * i + 1][k], v[3 * i + 2][k]))
+        [
+            V3d::new(v[0][k], v[1][k], v[2][k]),
+            V3d::new(v[3][k], v[4][k], v[5][k]),
+            V3d::new(v[6][k], v[7][k], v[8][k]),
+        ]
     }
 
     /// Bit `k` set: lane `k` may be hit by `s` (step 1 of R-ST-2 did not reject it).
