@@ -76,6 +76,29 @@ pub fn sphere_triangle_normal(v0: V3d, v1: V3d, v2: V3d) -> Option<V3d> {
 /// Tangency is accepted consistently (`|d| ≤ r`, R-ST-4). Degenerate triangles and NaN input
 /// are never hit.
 pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<SphereTriangleHit> {
+    sphere_triangle_steps(sphere, v0, v1, v2, || sphere_triangle_normal(v0, v1, v2))
+}
+
+/// [`sphere_triangle`] with step 2's result computed ahead by [`sphere_triangle_normal`]
+/// (`nh`): the same answer, bit for bit, without the cross product, square root and
+/// division per call (`RtIntersectionSphereTriangle`).
+#[inline]
+pub fn sphere_triangle_with_normal(
+    sphere: &Sphere,
+    v: &[V3d; 3],
+    nh: Option<V3d>,
+) -> Option<SphereTriangleHit> {
+    sphere_triangle_steps(sphere, v[0], v[1], v[2], || nh)
+}
+
+#[inline(always)]
+fn sphere_triangle_steps(
+    sphere: &Sphere,
+    v0: V3d,
+    v1: V3d,
+    v2: V3d,
+    normal: impl FnOnce() -> Option<V3d>,
+) -> Option<SphereTriangleHit> {
     let c = sphere.center;
     let r = sphere.radius;
     let vc = [v0 - c, v1 - c, v2 - c];
@@ -86,7 +109,7 @@ pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<Sph
         return None;
     }
     // 2. Degenerate triangle.
-    let nh = sphere_triangle_normal(v0, v1, v2)?;
+    let nh = normal()?;
     // 3. Plane distance.
     let d = vc[0].dot(nh);
     if !(d >= -r && d <= r) {

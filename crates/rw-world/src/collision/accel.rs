@@ -19,10 +19,8 @@
 use glam::{Vec3A, Vec4};
 use rw_core::types::{BBox, V3d};
 
-use super::sphere_lanes::SphereGroup;
 use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
-use crate::intersection::line_triangle_edges;
-use rw_core::types::Sphere;
+use crate::intersection::{line_triangle_edges, sphere_triangle_normal};
 
 /// Most triangles in one leaf of a sector's structure.
 pub(super) const LEAF_MAX: usize = 8;
@@ -85,11 +83,10 @@ pub(crate) struct Accel {
     path: Vec<u32>,
     /// Per slot: the depth of the leaf.
     depth: Vec<u8>,
-    /// The slots lane by lane for the sphere pre-filter: each leaf's slots in groups of
-    /// four from `group[node]`.
-    groups: Vec<SphereGroup>,
-    /// Per node: its leaf's first group.
-    group: Vec<u32>,
+    /// Per slot: the unit normal of R-ST-2 step 2 ([`sphere_triangle_normal`]); x is NaN
+    /// for a degenerate triangle (a normal of the scalar test never has a NaN x without
+    /// its step 3 rejecting, so both give `None`).
+    normals: Vec<V3d>,
 }
 
 /// A triangle hit in one sector: (order key, slot, unit normal, distance).
@@ -171,8 +168,7 @@ impl Accel {
             entry: Vec::new(),
             path: Vec::new(),
             depth: Vec::new(),
-            groups: Vec::new(),
-            group: Vec::new(),
+            normals: Vec::new(),
         };
         let mut items = Vec::with_capacity(n);
         for (e, &(bits, d)) in path.iter().enumerate() {
@@ -205,17 +201,11 @@ impl Accel {
         a.entry = permute(&a.entry, &order);
         a.path = permute(&a.path, &order);
         a.depth = permute(&a.depth, &order);
-        a.group = vec![0; a.nodes.len()];
-        for (i, n) in a.nodes.iter().enumerate() {
-            if n.count() == 0 {
-                continue;
-            }
-            a.group[i] = a.groups.len() as u32;
-            let (f, c) = (n.first() as usize, n.count() as usize);
-            for ch in a.verts[f..f + c].chunks(4) {
-                a.groups.push(SphereGroup::new(ch));
-            }
-        }
+        a.normals = a
+            .verts
+            .iter()
+            .map(|v| sphere_triangle_normal(v[0], v[1], v[2]).unwrap_or(V3d::NAN))
+            .collect();
         Some(a)
     }
 
@@ -320,14 +310,15 @@ impl Accel {
         out.sort_unstable_by_key(|h| h.0);
     }
 
-    /// [`Accel::bbox_hits`] for a sphere: `cube` is its padded bounding cube, `test` the
-    /// scalar sphere test, given only the triangles the four-lane filter
-    /// ([`SphereGroup::candidates`]) keeps, so the hits are exactly those of `bbox_hits`.
+    /// [`Accel::bbox_hits`] for a sphere: `cube` is its padded bounding cube; `test` gets
+    /// each triangle with its step-2 normal computed ahead
+    /// ([`crate::intersection::sphere_triangle_normal`]), so that
+    /// [`crate::intersection::sphere_triangle_with_normal`] gives the hits of `bbox_hits`
+    /// with the scalar test, bit for bit.
     pub(crate) fn sphere_hits(
         &self,
-        s: &Sphere,
         cube: &BBox,
-        mut test: impl FnMut(&[V3d; 3]) -> Option<(V3d, f32)>,
+        mut test: impl FnMut(&[V3d; 3], Option<V3d>) -> Option<(V3d, f32)>,
         out: &mut Vec<Hit>,
     ) {
         out.clear();
@@ -339,24 +330,17 @@ impl Accel {
         }
         while sp > 0 {
             sp -= 1;
-            let ni = stack[sp] as usize;
-            let n = &self.nodes[ni];
+            let n = &self.nodes[stack[sp] as usize];
             if n.count() > 0 {
-                let (first, count) = (n.first(), n.count());
-                let g0 = self.group[ni] as usize;
-                for (gi, g) in self.groups[g0..g0 + count.div_ceil(4) as usize]
+                let (f, c) = (n.first() as usize, n.count() as usize);
+                for (k, (v, nh)) in self.verts[f..f + c]
                     .iter()
+                    .zip(&self.normals[f..f + c])
                     .enumerate()
                 {
-                    let left = count - 4 * gi as u32;
-                    let mut m = g.candidates(s) & ((1u32 << left.min(4)) - 1);
-                    while m != 0 {
-                        let k = m.trailing_zeros();
-                        m &= m - 1;
-                        let slot = first + 4 * gi as u32 + k;
-                        if let Some((nrm, d)) = test(&g.triangle(k as usize)) {
-                            out.push((self.bbox_key(slot as usize), slot, nrm, d));
-                        }
+                    let nh = (!nh.x.is_nan()).then_some(*nh);
+                    if let Some((nrm, d)) = test(v, nh) {
+                        out.push((self.bbox_key(f + k), (f + k) as u32, nrm, d));
                     }
                 }
                 continue;
@@ -727,7 +711,8 @@ mod tests {
     /// degenerate triangles and exact tangency included.
     #[test]
     fn sphere_hits_equal_bbox_hits_bit_for_bit() {
-        use crate::intersection::sphere_triangle;
+        use crate::intersection::{sphere_triangle, sphere_triangle_with_normal};
+        use rw_core::types::Sphere;
         let mut verts = Vec::new();
         let mut tris = Vec::new();
         for i in 0..30u16 {
@@ -781,7 +766,13 @@ mod tests {
             };
             let (mut want, mut got) = (Vec::new(), Vec::new());
             acc.bbox_hits(&cube, |v| test(s, v), &mut want);
-            acc.sphere_hits(s, &cube, |v| test(s, v), &mut got);
+            acc.sphere_hits(
+                &cube,
+                |v, nh| {
+                    sphere_triangle_with_normal(s, v, nh).map(|h| (h.normal, h.distance / s.radius))
+                },
+                &mut got,
+            );
             let w: Vec<_> = want.iter().map(bits).collect();
             let g: Vec<_> = got.iter().map(bits).collect();
             assert_eq!(g, w, "sphere {s:?}");

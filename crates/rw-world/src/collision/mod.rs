@@ -15,7 +15,6 @@
 
 mod accel;
 pub mod query;
-mod sphere_lanes;
 pub mod stream;
 pub mod tree;
 mod world_accel;

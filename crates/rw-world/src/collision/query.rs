@@ -24,7 +24,7 @@ use super::{
 };
 use crate::intersection::{
     bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox, sphere_sphere,
-    sphere_triangle,
+    sphere_triangle, sphere_triangle_with_normal, SphereTriangleHit,
 };
 
 /// Line hits are accepted for `t ∈ [−1e-5, 1 + 1e-5]` (R-LT-4).
@@ -121,20 +121,26 @@ fn unit_normal(v: &[V3d; 3]) -> V3d {
     (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
 }
 
+/// A sphere–triangle hit as reported: the normal and `distance / r` (§3.2; 0 for r = 0).
+#[inline]
+fn sphere_result(s: &Sphere, h: Option<SphereTriangleHit>) -> Option<(V3d, f32)> {
+    h.map(|h| {
+        let d = if s.radius > 0.0 {
+            h.distance / s.radius
+        } else {
+            0.0
+        };
+        (h.normal, d)
+    })
+}
+
 #[inline]
 fn test_triangle(p: &Prim, v: &[V3d; 3]) -> Option<(V3d, f32)> {
     match p {
         Prim::Line { start, delta } => {
             line_triangle(*start, *delta, v[0], v[1], v[2]).map(|t| (unit_normal(v), t))
         }
-        Prim::Sphere(s) => sphere_triangle(s, v[0], v[1], v[2]).map(|h| {
-            let d = if s.radius > 0.0 {
-                h.distance / s.radius
-            } else {
-                0.0
-            };
-            (h.normal, d)
-        }),
+        Prim::Sphere(s) => sphere_result(s, sphere_triangle(s, v[0], v[1], v[2])),
         Prim::Box(b) => bbox_triangle(b, v[0], v[1], v[2]).then(|| (unit_normal(v), 0.0)),
     }
 }
@@ -466,9 +472,11 @@ impl<'w> CollisionWorld<'w> {
                             continue;
                         }
                         match p {
-                            Prim::Sphere(s) => {
-                                acc.sphere_hits(s, &cube, |v| test_triangle(p, v), &mut hits)
-                            }
+                            Prim::Sphere(s) => acc.sphere_hits(
+                                &cube,
+                                |v, nh| sphere_result(s, sphere_triangle_with_normal(s, v, nh)),
+                                &mut hits,
+                            ),
                             _ => acc.bbox_hits(&cube, |v| test_triangle(p, v), &mut hits),
                         }
                         if report(id, acc, p, &hits, cb).is_break() {
