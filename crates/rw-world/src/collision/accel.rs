@@ -73,8 +73,11 @@ pub(crate) struct Accel {
     nodes: Vec<WNode>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
-    /// Per slot: `[v0, v1, v2]` as stored.
-    verts: Vec<[V3d; 3]>,
+    /// Per slot: `[v0, v1, v2]` as stored and the unit normal of R-ST-2 step 2
+    /// ([`sphere_triangle_normal`]) beside them, so that a sphere test reads one stream; the
+    /// normal's x is NaN for a degenerate triangle (a normal of the scalar test never has a
+    /// NaN x without its step 3 rejecting, so both give `None`).
+    verts: Vec<[V3d; 4]>,
     /// Per slot: the original triangle index.
     index: Vec<u32>,
     /// Per slot: the tree entry.
@@ -83,10 +86,6 @@ pub(crate) struct Accel {
     path: Vec<u32>,
     /// Per slot: the depth of the leaf.
     depth: Vec<u8>,
-    /// Per slot: the unit normal of R-ST-2 step 2 ([`sphere_triangle_normal`]); x is NaN
-    /// for a degenerate triangle (a normal of the scalar test never has a NaN x without
-    /// its step 3 rejecting, so both give `None`).
-    normals: Vec<V3d>,
 }
 
 /// A triangle hit in one sector: (order key, slot, unit normal, distance).
@@ -168,7 +167,6 @@ impl Accel {
             entry: Vec::new(),
             path: Vec::new(),
             depth: Vec::new(),
-            normals: Vec::new(),
         };
         let mut items = Vec::with_capacity(n);
         for (e, &(bits, d)) in path.iter().enumerate() {
@@ -183,7 +181,8 @@ impl Accel {
             };
             items.push(Item::new([v0, v1, v2], a.index.len() as u32));
             a.edges.push([v0, v1 - v0, v2 - v0]);
-            a.verts.push([v0, v1, v2]);
+            let nh = sphere_triangle_normal(v0, v1, v2).unwrap_or(V3d::NAN);
+            a.verts.push([v0, v1, v2, nh]);
             a.index.push(i as u32);
             a.entry.push(e as u16);
             a.path.push(bits);
@@ -201,11 +200,6 @@ impl Accel {
         a.entry = permute(&a.entry, &order);
         a.path = permute(&a.path, &order);
         a.depth = permute(&a.depth, &order);
-        a.normals = a
-            .verts
-            .iter()
-            .map(|v| sphere_triangle_normal(v[0], v[1], v[2]).unwrap_or(V3d::NAN))
-            .collect();
         Some(a)
     }
 
@@ -224,7 +218,8 @@ impl Accel {
     #[inline]
     pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
         let s = slot as usize;
-        (self.index[s] as usize, self.verts[s])
+        let [v0, v1, v2, _] = self.verts[s];
+        (self.index[s] as usize, [v0, v1, v2])
     }
 
     /// The sphere/box order key of `slot`: left child first, then ascending entry.
@@ -294,7 +289,8 @@ impl Accel {
             let n = &self.nodes[stack[sp] as usize];
             if n.count() > 0 {
                 for s in n.first()..n.first() + n.count() {
-                    if let Some((nrm, d)) = test(&self.verts[s as usize]) {
+                    let [v0, v1, v2, _] = self.verts[s as usize];
+                    if let Some((nrm, d)) = test(&[v0, v1, v2]) {
                         out.push((self.bbox_key(s as usize), s, nrm, d));
                     }
                 }
@@ -333,13 +329,9 @@ impl Accel {
             let n = &self.nodes[stack[sp] as usize];
             if n.count() > 0 {
                 let (f, c) = (n.first() as usize, n.count() as usize);
-                for (k, (v, nh)) in self.verts[f..f + c]
-                    .iter()
-                    .zip(&self.normals[f..f + c])
-                    .enumerate()
-                {
-                    let nh = (!nh.x.is_nan()).then_some(*nh);
-                    if let Some((nrm, d)) = test(v, nh) {
+                for (k, &[v0, v1, v2, nh]) in self.verts[f..f + c].iter().enumerate() {
+                    let nh = (!nh.x.is_nan()).then_some(nh);
+                    if let Some((nrm, d)) = test(&[v0, v1, v2], nh) {
                         out.push((self.bbox_key(f + k), (f + k) as u32, nrm, d));
                     }
                 }
