@@ -121,6 +121,28 @@ fn unit_normal(v: &[V3d; 3]) -> V3d {
     (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
 }
 
+thread_local! {
+    /// The hit buffer of sphere and box queries, kept between queries of a thread.
+    static HITS: std::cell::Cell<Vec<Hit>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// The thread's hit buffer, taken for one query and given back on drop (a query started
+/// from a callback gets a fresh one: no shared borrow).
+struct Scratch(Vec<Hit>);
+
+impl Scratch {
+    fn take() -> Scratch {
+        Scratch(HITS.with(|h| h.take()))
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let v = std::mem::take(&mut self.0);
+        HITS.with(|h| h.set(v));
+    }
+}
+
 /// A sphere–triangle hit as reported: the normal and `distance / r` (§3.2; 0 for r = 0).
 #[inline]
 fn sphere_result(s: &Sphere, h: Option<SphereTriangleHit>) -> Option<(V3d, f32)> {
@@ -465,7 +487,8 @@ impl<'w> CollisionWorld<'w> {
                     Prim::Box(b) => *b,
                     Prim::Line { .. } => unreachable!("matched above"),
                 };
-                let mut hits = Vec::new();
+                let mut scratch = Scratch::take();
+                let hits = &mut scratch.0;
                 for id in self.walk.sectors_in_bbox(&cube) {
                     if let Some((tree, _, acc)) = self.accelerated(id) {
                         if !bbox_overlap(&tree.bbox, &cube) {
@@ -475,11 +498,11 @@ impl<'w> CollisionWorld<'w> {
                             Prim::Sphere(s) => acc.sphere_hits(
                                 &cube,
                                 |v, nh| sphere_result(s, sphere_triangle_with_normal(s, v, nh)),
-                                &mut hits,
+                                hits,
                             ),
-                            _ => acc.bbox_hits(&cube, |v| test_triangle(p, v), &mut hits),
+                            _ => acc.bbox_hits(&cube, |v| test_triangle(p, v), hits),
                         }
-                        if report(id, acc, p, &hits, cb).is_break() {
+                        if report(id, acc, p, hits, cb).is_break() {
                             return;
                         }
                         continue;
@@ -1031,6 +1054,36 @@ mod tests {
         })
         .unwrap();
         out
+    }
+
+    /// A sphere query started from inside another's callback (the hit buffer is per thread
+    /// and taken for a query) reports the same as on its own, and the outer one goes on
+    /// unharmed; the plain tree walk is the reference.
+    #[test]
+    fn nested_sphere_queries_keep_their_hits() {
+        let mut world = build_world(&scene(), 300, None);
+        world_build_data(&mut world).unwrap();
+        let fast = CollisionWorld::new(&world);
+        let mut slow = CollisionWorld::new(&world);
+        slow.plain = true;
+        let outer = Intersection::Sphere(Sphere {
+            center: V3d::new(20.0, 50.0, 20.0),
+            radius: 6.0,
+        });
+        let inner = Intersection::Sphere(Sphere {
+            center: V3d::new(40.0, 50.5, 30.0),
+            radius: 4.0,
+        });
+        let (want_outer, want_inner) = (all(&slow, &outer), all(&slow, &inner));
+        assert!(want_outer.len() > 20 && want_inner.len() > 10);
+        let mut got = Vec::new();
+        fast.for_all_intersections(&outer, |s, ct, d| {
+            rec(s, ct, d, &mut got);
+            assert_eq!(all(&fast, &inner), want_inner);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(got, want_outer);
     }
 
     /// The accelerated queries of a prepared world report exactly what the collision-tree
