@@ -257,4 +257,71 @@ mod tests {
         assert!(line_triangle(n, V3d::Z, V3d::ZERO, V3d::X, V3d::Y).is_none());
         assert!(line_triangle(V3d::Z, n, V3d::ZERO, V3d::X, V3d::Y).is_none());
     }
+
+    /// `sphere_triangle_with_normal` with the normal computed ahead (and stored as the
+    /// per-slot structure stores it: NaN x for `None`) answers exactly as `sphere_triangle`:
+    /// hit or not, normal and distance bits. Exact tangency at a vertex, an edge and the face
+    /// is a hit (R-ST-4, worked out by hand: the points are at distance exactly r).
+    #[test]
+    fn precomputed_normal_is_bit_identical() {
+        let t = [
+            V3d::new(0.0, 0.0, 0.0),
+            V3d::new(4.0, 0.0, 0.0),
+            V3d::new(0.0, 4.0, 0.0),
+        ];
+        let at = |c: V3d, r: f32| Sphere {
+            center: c,
+            radius: r,
+        };
+        let tangent = [
+            at(V3d::new(-2.0, 0.0, 0.0), 2.0), // vertex v0
+            at(V3d::new(2.0, -3.0, 0.0), 3.0), // edge v0v1
+            at(V3d::new(1.0, 1.0, 2.0), 2.0),  // face
+            at(V3d::new(1.0, 1.0, -2.0), 2.0), // face, other side
+        ];
+        for s in &tangent {
+            let h = sphere_triangle(s, t[0], t[1], t[2]).expect("tangent is a hit");
+            assert_eq!(h.distance.abs(), if s.center.z == 0.0 { 0.0 } else { 2.0 });
+        }
+        let nan = V3d::splat(f32::NAN);
+        let inf = V3d::new(f32::INFINITY, 0.0, 0.0);
+        let huge = V3d::new(3e38, -3e38, 3e38);
+        let tris = [
+            t,
+            [t[0], t[0], t[0]],
+            [t[0], t[1], V3d::new(8.0, 0.0, 0.0)],
+            [nan, t[1], t[2]],
+            [inf, t[1], t[2]],
+            [huge, t[1], t[2]],
+            [huge, -huge, t[2]],
+            [t[0], t[1], V3d::new(0.0, 4e-30, 0.0)],
+            [t[2], t[1], t[0]],
+        ];
+        let mut spheres = tangent.to_vec();
+        spheres.extend([
+            at(V3d::ZERO, 3.0),
+            at(V3d::new(1.0, 1.0, 2.0 + 1e-6), 2.0),
+            at(V3d::new(3e38, -3e38, 0.0), 1e38),
+            at(V3d::ZERO, 0.0),
+            at(V3d::new(2.0, 0.0, 0.0), 3e38),
+        ]);
+        let bits = |h: Option<SphereTriangleHit>| {
+            h.map(|h| (h.normal.to_array().map(f32::to_bits), h.distance.to_bits()))
+        };
+        let mut hits = 0;
+        for v in &tris {
+            let stored = sphere_triangle_normal(v[0], v[1], v[2]).unwrap_or(V3d::NAN);
+            let nh = (!stored.x.is_nan()).then_some(stored);
+            for s in &spheres {
+                let want = bits(sphere_triangle(s, v[0], v[1], v[2]));
+                assert_eq!(
+                    bits(sphere_triangle_with_normal(s, v, nh)),
+                    want,
+                    "{v:?} {s:?}"
+                );
+                hits += usize::from(want.is_some());
+            }
+        }
+        assert!(hits >= 10, "{hits}");
+    }
 }
