@@ -59,10 +59,46 @@ pub struct SphereTriangleHit {
     pub distance: f32,
 }
 
+/// Step 2 of `RtIntersectionSphereTriangle` (R-ST-2): the unit normal
+/// `normalize((v1−v0)×(v2−v0))`, `None` for a degenerate triangle (zero or NaN length).
+/// [`sphere_triangle`] uses exactly this, so a copy computed ahead gives the same bits.
+#[inline]
+pub fn sphere_triangle_normal(v0: V3d, v1: V3d, v2: V3d) -> Option<V3d> {
+    let n = (v1 - v0).cross(v2 - v0);
+    let len2 = n.length_squared();
+    if len2 <= 0.0 || len2.is_nan() {
+        return None;
+    }
+    Some(n / len2.sqrt())
+}
+
 /// `RtIntersectionSphereTriangle`: the two-sided test of R-ST-2, steps 1–8 in order.
 /// Tangency is accepted consistently (`|d| ≤ r`, R-ST-4). Degenerate triangles and NaN input
 /// are never hit.
 pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<SphereTriangleHit> {
+    sphere_triangle_steps(sphere, v0, v1, v2, || sphere_triangle_normal(v0, v1, v2))
+}
+
+/// [`sphere_triangle`] with step 2's result computed ahead by [`sphere_triangle_normal`]
+/// (`nh`): the same answer, bit for bit, without the cross product, square root and
+/// division per call (`RtIntersectionSphereTriangle`).
+#[inline]
+pub fn sphere_triangle_with_normal(
+    sphere: &Sphere,
+    v: &[V3d; 3],
+    nh: Option<V3d>,
+) -> Option<SphereTriangleHit> {
+    sphere_triangle_steps(sphere, v[0], v[1], v[2], || nh)
+}
+
+#[inline(always)]
+fn sphere_triangle_steps(
+    sphere: &Sphere,
+    v0: V3d,
+    v1: V3d,
+    v2: V3d,
+    normal: impl FnOnce() -> Option<V3d>,
+) -> Option<SphereTriangleHit> {
     let c = sphere.center;
     let r = sphere.radius;
     let vc = [v0 - c, v1 - c, v2 - c];
@@ -73,12 +109,7 @@ pub fn sphere_triangle(sphere: &Sphere, v0: V3d, v1: V3d, v2: V3d) -> Option<Sph
         return None;
     }
     // 2. Degenerate triangle.
-    let n = (v1 - v0).cross(v2 - v0);
-    let len2 = n.length_squared();
-    if len2 <= 0.0 || len2.is_nan() {
-        return None;
-    }
-    let nh = n / len2.sqrt();
+    let nh = normal()?;
     // 3. Plane distance.
     let d = vc[0].dot(nh);
     if !(d >= -r && d <= r) {
@@ -225,5 +256,72 @@ mod tests {
         let n = V3d::splat(f32::NAN);
         assert!(line_triangle(n, V3d::Z, V3d::ZERO, V3d::X, V3d::Y).is_none());
         assert!(line_triangle(V3d::Z, n, V3d::ZERO, V3d::X, V3d::Y).is_none());
+    }
+
+    /// `sphere_triangle_with_normal` with the normal computed ahead (and stored as the
+    /// per-slot structure stores it: NaN x for `None`) answers exactly as `sphere_triangle`:
+    /// hit or not, normal and distance bits. Exact tangency at a vertex, an edge and the face
+    /// is a hit (R-ST-4, worked out by hand: the points are at distance exactly r).
+    #[test]
+    fn precomputed_normal_is_bit_identical() {
+        let t = [
+            V3d::new(0.0, 0.0, 0.0),
+            V3d::new(4.0, 0.0, 0.0),
+            V3d::new(0.0, 4.0, 0.0),
+        ];
+        let at = |c: V3d, r: f32| Sphere {
+            center: c,
+            radius: r,
+        };
+        let tangent = [
+            at(V3d::new(-2.0, 0.0, 0.0), 2.0), // vertex v0
+            at(V3d::new(2.0, -3.0, 0.0), 3.0), // edge v0v1
+            at(V3d::new(1.0, 1.0, 2.0), 2.0),  // face
+            at(V3d::new(1.0, 1.0, -2.0), 2.0), // face, other side
+        ];
+        for s in &tangent {
+            let h = sphere_triangle(s, t[0], t[1], t[2]).expect("tangent is a hit");
+            assert_eq!(h.distance.abs(), if s.center.z == 0.0 { 0.0 } else { 2.0 });
+        }
+        let nan = V3d::splat(f32::NAN);
+        let inf = V3d::new(f32::INFINITY, 0.0, 0.0);
+        let huge = V3d::new(3e38, -3e38, 3e38);
+        let tris = [
+            t,
+            [t[0], t[0], t[0]],
+            [t[0], t[1], V3d::new(8.0, 0.0, 0.0)],
+            [nan, t[1], t[2]],
+            [inf, t[1], t[2]],
+            [huge, t[1], t[2]],
+            [huge, -huge, t[2]],
+            [t[0], t[1], V3d::new(0.0, 4e-30, 0.0)],
+            [t[2], t[1], t[0]],
+        ];
+        let mut spheres = tangent.to_vec();
+        spheres.extend([
+            at(V3d::ZERO, 3.0),
+            at(V3d::new(1.0, 1.0, 2.0 + 1e-6), 2.0),
+            at(V3d::new(3e38, -3e38, 0.0), 1e38),
+            at(V3d::ZERO, 0.0),
+            at(V3d::new(2.0, 0.0, 0.0), 3e38),
+        ]);
+        let bits = |h: Option<SphereTriangleHit>| {
+            h.map(|h| (h.normal.to_array().map(f32::to_bits), h.distance.to_bits()))
+        };
+        let mut hits = 0;
+        for v in &tris {
+            let stored = sphere_triangle_normal(v[0], v[1], v[2]).unwrap_or(V3d::NAN);
+            let nh = (!stored.x.is_nan()).then_some(stored);
+            for s in &spheres {
+                let want = bits(sphere_triangle(s, v[0], v[1], v[2]));
+                assert_eq!(
+                    bits(sphere_triangle_with_normal(s, v, nh)),
+                    want,
+                    "{v:?} {s:?}"
+                );
+                hits += usize::from(want.is_some());
+            }
+        }
+        assert!(hits >= 10, "{hits}");
     }
 }

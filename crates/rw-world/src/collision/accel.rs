@@ -20,7 +20,7 @@ use glam::{Vec3A, Vec4};
 use rw_core::types::{BBox, V3d};
 
 use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
-use crate::intersection::line_triangle_edges;
+use crate::intersection::{line_triangle_edges, sphere_triangle_normal};
 
 /// Most triangles in one leaf of a sector's structure.
 pub(super) const LEAF_MAX: usize = 8;
@@ -73,8 +73,11 @@ pub(crate) struct Accel {
     nodes: Vec<WNode>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
-    /// Per slot: `[v0, v1, v2]` as stored.
-    verts: Vec<[V3d; 3]>,
+    /// Per slot: `[v0, v1, v2]` as stored and the unit normal of R-ST-2 step 2
+    /// ([`sphere_triangle_normal`]) beside them, so that a sphere test reads one stream; the
+    /// normal's x is NaN for a degenerate triangle (a normal of the scalar test never has a
+    /// NaN x without its step 3 rejecting, so both give `None`).
+    verts: Vec<[V3d; 4]>,
     /// Per slot: the original triangle index.
     index: Vec<u32>,
     /// Per slot: the tree entry.
@@ -94,6 +97,27 @@ pub(super) struct Item {
     pub(super) hi: V3d,
     pub(super) c: V3d,
     pub(super) slot: u32,
+}
+
+impl Item {
+    /// The item of triangle `v` at `slot`. A NaN coordinate makes its axis unbounded
+    /// (`±∞`) and its centroid 0: `V3d::min`/`max` return the right operand when either is
+    /// NaN, so a NaN box would shrink the boxes of the nodes above it and hide the hits of
+    /// other triangles (docs/decisions/sphere4.md).
+    pub(super) fn new(v: [V3d; 3], slot: u32) -> Item {
+        let nan = |x: V3d| x.cmpne(x);
+        let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+        let bad = nan(v[0]) | nan(v[1]) | nan(v[2]);
+        let lo = V3d::select(bad, V3d::NEG_INFINITY, lo);
+        let hi = V3d::select(bad, V3d::INFINITY, hi);
+        let c = (lo + hi) * 0.5;
+        Item {
+            lo,
+            hi,
+            c: V3d::select(nan(c), V3d::ZERO, c),
+            slot,
+        }
+    }
 }
 
 fn grow(lo: &mut V3d, hi: &mut V3d, a: V3d, b: V3d) {
@@ -155,16 +179,10 @@ impl Accel {
             ) else {
                 continue;
             };
-            let lo = v0.min(v1).min(v2);
-            let hi = v0.max(v1).max(v2);
-            items.push(Item {
-                lo,
-                hi,
-                c: (lo + hi) * 0.5,
-                slot: a.index.len() as u32,
-            });
+            items.push(Item::new([v0, v1, v2], a.index.len() as u32));
             a.edges.push([v0, v1 - v0, v2 - v0]);
-            a.verts.push([v0, v1, v2]);
+            let nh = sphere_triangle_normal(v0, v1, v2).unwrap_or(V3d::NAN);
+            a.verts.push([v0, v1, v2, nh]);
             a.index.push(i as u32);
             a.entry.push(e as u16);
             a.path.push(bits);
@@ -200,7 +218,8 @@ impl Accel {
     #[inline]
     pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
         let s = slot as usize;
-        (self.index[s] as usize, self.verts[s])
+        let [v0, v1, v2, _] = self.verts[s];
+        (self.index[s] as usize, [v0, v1, v2])
     }
 
     /// The sphere/box order key of `slot`: left child first, then ascending entry.
@@ -270,8 +289,50 @@ impl Accel {
             let n = &self.nodes[stack[sp] as usize];
             if n.count() > 0 {
                 for s in n.first()..n.first() + n.count() {
-                    if let Some((nrm, d)) = test(&self.verts[s as usize]) {
+                    let [v0, v1, v2, _] = self.verts[s as usize];
+                    if let Some((nrm, d)) = test(&[v0, v1, v2]) {
                         out.push((self.bbox_key(s as usize), s, nrm, d));
+                    }
+                }
+                continue;
+            }
+            for c in [n.first(), n.first() + 1] {
+                if overlap(&self.nodes[c as usize], inf, sup) && sp < stack.len() {
+                    stack[sp] = c;
+                    sp += 1;
+                }
+            }
+        }
+        out.sort_unstable_by_key(|h| h.0);
+    }
+
+    /// [`Accel::bbox_hits`] for a sphere: `cube` is its padded bounding cube; `test` gets
+    /// each triangle with its step-2 normal computed ahead
+    /// ([`crate::intersection::sphere_triangle_normal`]), so that
+    /// [`crate::intersection::sphere_triangle_with_normal`] gives the hits of `bbox_hits`
+    /// with the scalar test, bit for bit.
+    pub(crate) fn sphere_hits(
+        &self,
+        cube: &BBox,
+        mut test: impl FnMut(&[V3d; 3], Option<V3d>) -> Option<(V3d, f32)>,
+        out: &mut Vec<Hit>,
+    ) {
+        out.clear();
+        let mut stack = [0u32; 64];
+        let mut sp = 1usize;
+        let (inf, sup) = (Vec3A::from(cube.inf), Vec3A::from(cube.sup));
+        if !overlap(&self.nodes[0], inf, sup) {
+            return;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let n = &self.nodes[stack[sp] as usize];
+            if n.count() > 0 {
+                let (f, c) = (n.first() as usize, n.count() as usize);
+                for (k, &[v0, v1, v2, nh]) in self.verts[f..f + c].iter().enumerate() {
+                    let nh = (!nh.x.is_nan()).then_some(nh);
+                    if let Some((nrm, d)) = test(&[v0, v1, v2], nh) {
+                        out.push((self.bbox_key(f + k), (f + k) as u32, nrm, d));
                     }
                 }
                 continue;
@@ -635,5 +696,90 @@ mod tests {
             total += got.len();
         }
         assert!(total > 500, "{total} hits");
+    }
+
+    /// The four-lane sphere path reports exactly the hits of the plain box walk with the
+    /// scalar test (same slots, order, normal and distance bits), hostile vertices,
+    /// degenerate triangles and exact tangency included.
+    #[test]
+    fn sphere_hits_equal_bbox_hits_bit_for_bit() {
+        use crate::intersection::{sphere_triangle, sphere_triangle_with_normal};
+        use rw_core::types::Sphere;
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for i in 0..30u16 {
+            for j in 0..30u16 {
+                let (x, z) = (f32::from(i), f32::from(j));
+                let y = ((x * 0.7).sin() + (z * 0.3).cos()) * 0.5;
+                verts.push(V3d::new(x, if (i + j) % 97 == 5 { f32::NAN } else { y }, z));
+            }
+        }
+        for i in 0..29u16 {
+            for j in 0..29u16 {
+                let a = i * 30 + j;
+                tris.push([a, a + 1, a + 30]);
+                tris.push([a + 1, a + 31, a + 30]);
+                if (i * j) % 13 == 1 {
+                    tris.push([a, a, a + 1]); // degenerate
+                }
+            }
+        }
+        let tree = build(&verts, &tris).unwrap();
+        let acc = Accel::build(&tree, &verts, &tris).unwrap();
+        let test = |s: &Sphere, v: &[V3d; 3]| {
+            sphere_triangle(s, v[0], v[1], v[2]).map(|h| (h.normal, h.distance / s.radius))
+        };
+        let bits = |h: &Hit| (h.0, h.1, h.2.to_array().map(f32::to_bits), h.3.to_bits());
+        let mut total = 0;
+        let mut spheres: Vec<Sphere> = (0..200)
+            .map(|k| {
+                let kf = k as f32;
+                Sphere {
+                    center: V3d::new(
+                        (kf * 0.37) % 29.0,
+                        (kf * 0.11) % 1.5 - 0.5,
+                        (kf * 0.73) % 29.0,
+                    ),
+                    radius: 0.25 + (kf * 0.13) % 3.0,
+                }
+            })
+            .collect();
+        // A sphere exactly tangent to the corner vertex (0, 0.5, 0) from below (R-ST-4,
+        // step 5); its triangles share nodes with NaN-vertex triangles.
+        spheres.push(Sphere {
+            center: V3d::new(0.0, -0.5, 0.0),
+            radius: 1.0,
+        });
+        for s in &spheres {
+            let r = s.radius * 1.001;
+            let cube = BBox {
+                sup: s.center + V3d::splat(r),
+                inf: s.center - V3d::splat(r),
+            };
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            acc.bbox_hits(&cube, |v| test(s, v), &mut want);
+            acc.sphere_hits(
+                &cube,
+                |v, nh| {
+                    sphere_triangle_with_normal(s, v, nh).map(|h| (h.normal, h.distance / s.radius))
+                },
+                &mut got,
+            );
+            let w: Vec<_> = want.iter().map(bits).collect();
+            let g: Vec<_> = got.iter().map(bits).collect();
+            assert_eq!(g, w, "sphere {s:?}");
+            // Both are the brute-force set.
+            let mut idx: Vec<usize> = got.iter().map(|h| acc.triangle(h.1).0).collect();
+            idx.sort_unstable();
+            let brute: Vec<usize> = (0..tris.len())
+                .filter(|&i| {
+                    let t = tris[i].map(|j| verts[usize::from(j)]);
+                    test(s, &t).is_some()
+                })
+                .collect();
+            assert_eq!(idx, brute, "sphere {s:?}");
+            total += got.len();
+        }
+        assert!(total > 1000, "{total} hits");
     }
 }
