@@ -33,15 +33,21 @@ pub fn height(x: f32, z: f32) -> f32 {
         + 2.0 * (x * 0.2).cos()
 }
 
+/// The bench world: an `N × N`-quad height field over `SIZE × SIZE` units plus 1,000 boxes.
 pub fn scene() -> Vec<Triangle> {
-    let mut t = Vec::with_capacity(2 * N * N + 12_000);
-    let cell = SIZE / N as f32;
+    scene_sized(N, SIZE)
+}
+
+/// The height field at `n × n` quads over `size × size` units, plus the 1,000 boxes.
+pub fn scene_sized(n: usize, size: f32) -> Vec<Triangle> {
+    let mut t = Vec::with_capacity(2 * n * n + 12_000);
+    let cell = size / n as f32;
     let p = |i: usize, j: usize| {
         let (x, z) = (i as f32 * cell, j as f32 * cell);
         V3d::new(x, height(x, z), z)
     };
-    for i in 0..N {
-        for j in 0..N {
+    for i in 0..n {
+        for j in 0..n {
             // Normals up: (v1−v0)×(v2−v0) has +y.
             t.push([p(i, j), p(i, j + 1), p(i + 1, j)]);
             t.push([p(i + 1, j), p(i, j + 1), p(i + 1, j + 1)]);
@@ -49,7 +55,7 @@ pub fn scene() -> Vec<Triangle> {
     }
     let mut rng = Rng(0xB0C5);
     for _ in 0..1000 {
-        let c = V3d::new(rng.unit() * SIZE, 0.0, rng.unit() * SIZE);
+        let c = V3d::new(rng.unit() * size, 0.0, rng.unit() * size);
         let c = V3d::new(c.x, height(c.x, c.z), c.z);
         let h = V3d::new(
             1.0 + rng.unit() * 4.0,
@@ -109,11 +115,17 @@ pub fn camera_rays() -> Vec<Line> {
     v
 }
 
+/// `n` spheres of radius 2–6 near the surface of the bench world.
 pub fn spheres(n: usize) -> Vec<Sphere> {
+    spheres_in(n, SIZE)
+}
+
+/// `n` spheres of radius 2–6 near the surface of a world `size` units wide.
+pub fn spheres_in(n: usize, size: f32) -> Vec<Sphere> {
     let mut rng = Rng(7);
     (0..n)
         .map(|_| {
-            let (x, z) = (rng.unit() * SIZE, rng.unit() * SIZE);
+            let (x, z) = (rng.unit() * size, rng.unit() * size);
             Sphere {
                 center: V3d::new(x, height(x, z) + rng.unit() * 4.0 - 2.0, z),
                 radius: 2.0 + rng.unit() * 4.0,
