@@ -72,6 +72,17 @@ fn parry_sphere(mesh: &TriMesh, s: &Sphere) -> usize {
         .count()
 }
 
+/// The number of triangles a query reports (`RpCollisionWorldForAllIntersections`).
+fn hits(cw: &CollisionWorld<'_>, q: &Intersection) -> usize {
+    let mut n = 0;
+    cw.for_all_intersections(q, |_, _, _| {
+        n += 1;
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    n
+}
+
 fn bench(c: &mut Criterion) {
     let tris = scene();
     let t0 = Instant::now();
@@ -114,18 +125,7 @@ fn bench(c: &mut Criterion) {
     let sph = spheres(1000);
     // Same answers (hit counts) before timing: a sanity check of the comparison.
     for (name, rs) in &rays {
-        let ours: usize = rs
-            .iter()
-            .map(|l| {
-                let mut n = 0;
-                cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
-                    n += 1;
-                    ControlFlow::Continue(())
-                })
-                .unwrap();
-                n
-            })
-            .sum();
+        let ours: usize = rs.iter().map(|l| hits(&cw, &Intersection::Line(*l))).sum();
         let theirs: usize = rs.iter().map(|l| parry_all_hits(&mesh, l)).sum();
         let firsts = rs
             .iter()
@@ -149,15 +149,7 @@ fn bench(c: &mut Criterion) {
     }
     let ours: usize = sph
         .iter()
-        .map(|s| {
-            let mut n = 0;
-            cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
-                n += 1;
-                ControlFlow::Continue(())
-            })
-            .unwrap();
-            n
-        })
+        .map(|s| hits(&cw, &Intersection::Sphere(*s)))
         .sum();
     let theirs: usize = sph.iter().map(|s| parry_sphere(&mesh, s)).sum();
     eprintln!("spheres: rwkit {ours} triangles, parry3d {theirs}");
@@ -209,13 +201,7 @@ fn bench(c: &mut Criterion) {
             &format!("{name} all hits"),
             &|| {
                 for l in rs {
-                    let mut n = 0u32;
-                    cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
-                        n += 1;
-                        ControlFlow::Continue(())
-                    })
-                    .unwrap();
-                    black_box(n);
+                    black_box(hits(&cw, &Intersection::Line(*l)));
                 }
             },
             &|| {
@@ -229,13 +215,7 @@ fn bench(c: &mut Criterion) {
         "spheres",
         &|| {
             for s in &sph {
-                let mut n = 0u32;
-                cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
-                    n += 1;
-                    ControlFlow::Continue(())
-                })
-                .unwrap();
-                black_box(n);
+                black_box(hits(&cw, &Intersection::Sphere(*s)));
             }
         },
         &|| {
@@ -283,26 +263,14 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("rwkit_all", name), |b| {
             b.iter(|| {
                 for l in rs {
-                    let mut n = 0u32;
-                    cw.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
-                        n += 1;
-                        ControlFlow::Continue(())
-                    })
-                    .unwrap();
-                    black_box(n);
+                    black_box(hits(&cw, &Intersection::Line(*l)));
                 }
             })
         });
         g.bench_function(BenchmarkId::new("rwkit_sector_all", name), |b| {
             b.iter(|| {
                 for l in rs {
-                    let mut n = 0u32;
-                    cws.for_all_intersections(&Intersection::Line(*l), |_, _, _| {
-                        n += 1;
-                        ControlFlow::Continue(())
-                    })
-                    .unwrap();
-                    black_box(n);
+                    black_box(hits(&cws, &Intersection::Line(*l)));
                 }
             })
         });
@@ -318,26 +286,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("rwkit_sphere", |b| {
         b.iter(|| {
             for s in &sph {
-                let mut n = 0u32;
-                cw.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
-                    n += 1;
-                    ControlFlow::Continue(())
-                })
-                .unwrap();
-                black_box(n);
+                black_box(hits(&cw, &Intersection::Sphere(*s)));
             }
         })
     });
     g.bench_function("rwkit_sector_sphere", |b| {
         b.iter(|| {
             for s in &sph {
-                let mut n = 0u32;
-                cws.for_all_intersections(&Intersection::Sphere(*s), |_, _, _| {
-                    n += 1;
-                    ControlFlow::Continue(())
-                })
-                .unwrap();
-                black_box(n);
+                black_box(hits(&cws, &Intersection::Sphere(*s)));
             }
         })
     });
