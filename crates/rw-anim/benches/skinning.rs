@@ -1,7 +1,8 @@
 //! CPU skinning throughput (`RpSkin`'s generic matrix blend): 1 M vertices with four weights
 //! each, positions and normals, 64 bones, one core. Measures [`SkinningJob::run`] (the
 //! AVX2 + FMA kernel where the CPU has them) against the portable SSE2 path
-//! [`SkinningJob::run_portable`] and the plain scalar loop [`SkinningJob::run_scalar`] in the
+//! [`SkinningJob::run_portable`], the plain scalar loop [`SkinningJob::run_scalar`] and a
+//! pass that only streams the same bytes (the machine's memory bound for the job) in the
 //! same run and prints the ratios.
 //!
 //! `CARGO_TARGET_DIR=/work/target-skin cargo bench -p rw-anim --bench skinning`
@@ -104,6 +105,19 @@ fn job<'a>(d: &'a Data, op: &'a mut [Vec3], on: &'a mut [Vec3]) -> SkinningJob<'
     }
 }
 
+/// The memory bound of the job on this machine: one pass that reads every input byte the
+/// kernel reads (weights, indices, positions, normals: 44 B a vertex) and writes every output
+/// byte (24 B), with next to no arithmetic, so that its rate is what the memory system allows
+/// (the bones, 3 KB, stay in cache and are left out).
+fn stream(d: &Data, op: &mut [Vec3], on: &mut [Vec3]) {
+    for (i, (p, n)) in op.iter_mut().zip(on.iter_mut()).enumerate() {
+        let w = &d.weights[i];
+        let s = w.w0 + w.w1 + w.w2 + w.w3 + d.indices[i] as f32;
+        *p = d.positions[i] + Vec3::splat(s);
+        *n = d.normals[i];
+    }
+}
+
 /// Best of `runs` timings of one pass, in seconds.
 fn best(runs: usize, mut f: impl FnMut()) -> f64 {
     let mut best = Duration::MAX;
@@ -121,11 +135,13 @@ fn main() {
     let mut op = vec![Vec3::ZERO; n];
     let mut on = vec![Vec3::ZERO; n];
 
+    // Defaults first, so that `--warm-up-time` and `--measurement-time` on the command line
+    // override them.
     let mut c = Criterion::default()
-        .configure_from_args()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(4))
-        .sample_size(20);
+        .sample_size(20)
+        .configure_from_args();
     let mut g = c.benchmark_group("skinning 1M vertices, 4 weights, 64 bones");
     g.throughput(Throughput::Elements(n as u64));
     g.bench_function("SkinningJob::run", |b| {
@@ -140,6 +156,10 @@ fn main() {
         b.iter(|| job(&d, &mut op, &mut on).run_scalar().unwrap());
         black_box(&op);
     });
+    g.bench_function("memory bound (stream the same bytes)", |b| {
+        b.iter(|| stream(&d, &mut op, &mut on));
+        black_box(&op);
+    });
     g.finish();
     c.final_summary();
 
@@ -148,15 +168,18 @@ fn main() {
     let fast = best(runs, || job(&d, &mut op, &mut on).run().unwrap());
     let portable = best(runs, || job(&d, &mut op, &mut on).run_portable().unwrap());
     let scalar = best(runs, || job(&d, &mut op, &mut on).run_scalar().unwrap());
+    let bound = best(runs, || stream(&d, &mut op, &mut on));
     let mvs = |s: f64| n as f64 / s / 1e6;
     println!(
         "skinning summary: run {:.1} M vertices/s, run_portable {:.1} M vertices/s, run_scalar \
-         {:.1} M vertices/s; run/scalar {:.2}x, run/portable {:.2}x (target >= 166 M \
-         vertices/s)",
+         {:.1} M vertices/s, memory bound {:.1} M vertices/s; run/scalar {:.2}x, run/portable \
+         {:.2}x, run/bound {:.2} (target >= 166 M vertices/s)",
         mvs(fast),
         mvs(portable),
         mvs(scalar),
+        mvs(bound),
         scalar / fast,
-        portable / fast
+        portable / fast,
+        bound / fast
     );
 }
