@@ -32,6 +32,41 @@ pub enum NodeRef {
     Sector(SectorId),
 }
 
+/// The walk's stack: 64 entries in place, more on the heap (the newest entries).
+struct WalkStack {
+    fixed: [NodeRef; 64],
+    len: usize,
+    spill: Vec<NodeRef>,
+}
+
+impl WalkStack {
+    fn new(root: NodeRef) -> WalkStack {
+        WalkStack {
+            fixed: [root; 64],
+            len: 1,
+            spill: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, n: NodeRef) {
+        if self.len < self.fixed.len() {
+            self.fixed[self.len] = n;
+            self.len += 1;
+        } else {
+            self.spill.push(n);
+        }
+    }
+
+    fn pop(&mut self) -> Option<NodeRef> {
+        // The spill is only used while the fixed part is full: it holds the newest.
+        if let Some(n) = self.spill.pop() {
+            return Some(n);
+        }
+        self.len = self.len.checked_sub(1)?;
+        Some(self.fixed[self.len])
+    }
+}
+
 /// `RpPlaneSector` in the flat view.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkPlane {
@@ -288,14 +323,27 @@ impl<'w> WorldWalk<'w> {
         K: FnMut(SectorId) -> bool,
     {
         let mut out = Vec::new();
-        let mut stack = vec![self.root];
+        let _ = self.descend_each(go_left, go_right, |s| {
+            if keep(s) {
+                out.push(s);
+            }
+            ControlFlow::Continue(())
+        });
+        out
+    }
+
+    /// [`WorldWalk::descend`] without collecting: `f` gets each sector reached, in order,
+    /// and can stop the walk. No allocation unless the tree is deeper than 64 planes.
+    fn descend_each<L, R, F>(&self, go_left: L, go_right: R, mut f: F) -> ControlFlow<()>
+    where
+        L: Fn(&WalkPlane) -> bool,
+        R: Fn(&WalkPlane) -> bool,
+        F: FnMut(SectorId) -> ControlFlow<()>,
+    {
+        let mut stack = WalkStack::new(self.root);
         while let Some(n) = stack.pop() {
             match n {
-                NodeRef::Sector(s) => {
-                    if keep(s) {
-                        out.push(s);
-                    }
-                }
+                NodeRef::Sector(s) => f(s)?,
                 NodeRef::Plane(i) => {
                     let pl = &self.planes[i as usize];
                     if go_right(pl) {
@@ -307,7 +355,7 @@ impl<'w> WorldWalk<'w> {
                 }
             }
         }
-        out
+        ControlFlow::Continue(())
     }
 
     /// R-WI-W-4: every sector whose cell contains `p` (inclusive), in R-WI-W-1 order.
@@ -325,13 +373,34 @@ impl<'w> WorldWalk<'w> {
     /// R-WI-W-5 (`RpSectorBBoxIt`): every sector whose cell meets `b` (inclusive), once, in
     /// R-WI-W-1 order.
     pub fn sectors_in_bbox(&self, b: &BBox) -> Vec<SectorId> {
+        let mut out = Vec::new();
+        let _ = self.for_sectors_in_bbox(b, |s| {
+            out.push(s);
+            ControlFlow::Continue(())
+        });
+        out
+    }
+
+    /// [`WorldWalk::sectors_in_bbox`] without collecting: `f` gets each sector in order and
+    /// can stop the walk (`Break`, returned).
+    pub fn for_sectors_in_bbox(
+        &self,
+        b: &BBox,
+        mut f: impl FnMut(SectorId) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         if !bbox_overlap(&self.bbox, b) {
-            return Vec::new();
+            return ControlFlow::Continue(());
         }
-        self.descend(
+        self.descend_each(
             |pl| b.inf[pl.axis] <= pl.left_value,
             |pl| b.sup[pl.axis] >= pl.right_value,
-            |s| bbox_overlap(&self.cells[s.index()], b),
+            |s| {
+                if bbox_overlap(&self.cells[s.index()], b) {
+                    f(s)
+                } else {
+                    ControlFlow::Continue(())
+                }
+            },
         )
     }
 

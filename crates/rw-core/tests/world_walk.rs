@@ -446,3 +446,39 @@ fn walk_queries_with_nan_and_infinity_do_not_panic() {
         radius: 1.0,
     });
 }
+
+/// R-WI-W-1 / R-WI-W-5 on a tree 300 planes deep (past the walk's 64 in-place stack
+/// entries): every sector once, in pre-order, and `Break` stops the sector walk.
+#[test]
+fn deep_trees_walk_in_pre_order() {
+    let s = || Sector::Atomic(Box::new(empty_sector(V3d::ZERO, V3d::ZERO)));
+    // Left children are planes (pushed last, walked first): the stack grows one a level.
+    let mut root = s();
+    for k in 0..300 {
+        let x = 10.0 - k as f32 * 0.05;
+        root = plane(0, x, x, x, root, s());
+    }
+    let mut w = World::new(BBox {
+        sup: V3d::splat(10.0),
+        inf: V3d::splat(-10.0),
+    });
+    w.root = root;
+    let walk = WorldWalk::new(&w);
+    let everything = BBox {
+        sup: V3d::splat(20.0),
+        inf: V3d::splat(-20.0),
+    };
+    let ids: Vec<u32> = walk.sectors_in_bbox(&everything).iter().map(|s| s.0).collect();
+    assert_eq!(ids, (0..301).collect::<Vec<u32>>());
+    let mut seen = Vec::new();
+    let flow = walk.for_sectors_in_bbox(&everything, |s| {
+        seen.push(s.0);
+        if seen.len() == 250 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    assert!(flow.is_break());
+    assert_eq!(seen, (0..250).collect::<Vec<u32>>());
+}

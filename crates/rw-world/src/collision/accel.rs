@@ -1,24 +1,23 @@
 //! An in-memory acceleration structure for `RpCollisionWorldForAllIntersections` on a
 //! prepared [`super::CollisionWorld`] (not streamed; RenderWare has no equivalent).
 //!
-//! Per world sector with a collision tree, a binary bounding-volume hierarchy built with
-//! binned SAH over the sector's tree entries: 32-byte nodes with tight boxes, the triangles
-//! copied into leaf order with their edges precomputed. It finds the hits; the RenderWare
-//! callback order is then restored exactly by sorting the hits on a key that replays the
-//! [`CollTree`] walk the plain query would make:
+//! Per world sector with a collision tree, for lines: a binary bounding-volume hierarchy
+//! built with binned SAH over the sector's tree entries: 32-byte nodes with tight boxes, the
+//! triangles copied into leaf order with their edges precomputed. It finds the hits; the
+//! RenderWare callback order is then restored exactly by sorting the hits on a key that
+//! replays the [`CollTree`] walk the plain query would make: at each split of the entry's
+//! path the child the line enters first (the tight [`SplitBounds`] boxes, [`line_enter`],
+//! ties to the left child) — the order of [`CollTree::for_leaves_on_line_bounded`] — and,
+//! inside a leaf, ascending tree entry. Distances come from the same triangle tests on the
+//! same vertices, so they are bit-identical.
 //!
-//! * lines: at each split of the entry's path the child the line enters first (the tight
-//!   [`SplitBounds`] boxes, [`line_enter`], ties to the left child) — the order of
-//!   [`CollTree::for_leaves_on_line_bounded`];
-//! * spheres and boxes: left child first — the order of
-//!   [`CollTree::for_leaves_in_bbox_bounded`];
-//!
-//! and, inside a leaf, ascending tree entry. Distances come from the same triangle tests
-//! on the same vertices, so they are bit-identical.
+//! For spheres and boxes, whose order (left child first) is the same for every query, the
+//! sector's [`Region`] keeps the triangles in that order instead.
 
 use glam::{Vec3A, Vec4};
-use rw_core::types::{BBox, V3d};
+use rw_core::types::V3d;
 
+use super::region::{Entry, Region};
 use super::tree::{line_enter, CollTree, SplitBounds, CONTENTS_SPLIT};
 use crate::intersection::{line_triangle_edges, sphere_triangle_normal};
 
@@ -73,11 +72,8 @@ pub(crate) struct Accel {
     nodes: Vec<WNode>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
-    /// Per slot: `[v0, v1, v2]` as stored and the unit normal of R-ST-2 step 2
-    /// ([`sphere_triangle_normal`]) beside them, so that a sphere test reads one stream; the
-    /// normal's x is NaN for a degenerate triangle (a normal of the scalar test never has a
-    /// NaN x without its step 3 rejecting, so both give `None`).
-    verts: Vec<[V3d; 4]>,
+    /// Per slot: `[v0, v1, v2]` as stored.
+    verts: Vec<[V3d; 3]>,
     /// Per slot: the original triangle index.
     index: Vec<u32>,
     /// Per slot: the tree entry.
@@ -86,6 +82,8 @@ pub(crate) struct Accel {
     path: Vec<u32>,
     /// Per slot: the depth of the leaf.
     depth: Vec<u8>,
+    /// The triangles again in the sphere/box callback order, for those queries.
+    region: Region,
 }
 
 /// A triangle hit in one sector: (order key, slot, unit normal, distance).
@@ -167,7 +165,9 @@ impl Accel {
             entry: Vec::new(),
             path: Vec::new(),
             depth: Vec::new(),
+            region: Region::build(&[]),
         };
+        let mut ordered = Vec::with_capacity(n);
         let mut items = Vec::with_capacity(n);
         for (e, &(bits, d)) in path.iter().enumerate() {
             let i = tree.entry(e);
@@ -181,8 +181,15 @@ impl Accel {
             };
             items.push(Item::new([v0, v1, v2], a.index.len() as u32));
             a.edges.push([v0, v1 - v0, v2 - v0]);
-            let nh = sphere_triangle_normal(v0, v1, v2).unwrap_or(V3d::NAN);
-            a.verts.push([v0, v1, v2, nh]);
+            a.verts.push([v0, v1, v2]);
+            // Sphere and box order: left child first (the path, MSB first), then entry.
+            let key = (u64::from(bits) << 32) | e as u64;
+            let entry = Entry {
+                index: i as u32,
+                v: [v0, v1, v2],
+                normal: sphere_triangle_normal(v0, v1, v2),
+            };
+            ordered.push((key, entry));
             a.index.push(i as u32);
             a.entry.push(e as u16);
             a.path.push(bits);
@@ -191,6 +198,9 @@ impl Accel {
         if items.is_empty() {
             return None;
         }
+        ordered.sort_unstable_by_key(|o| o.0);
+        let ordered: Vec<Entry> = ordered.into_iter().map(|o| o.1).collect();
+        a.region = Region::build(&ordered);
         let (nodes, order) = build_bvh(&mut items, LEAF_MAX);
         a.nodes = nodes;
         // Slots into leaf order.
@@ -201,6 +211,12 @@ impl Accel {
         a.path = permute(&a.path, &order);
         a.depth = permute(&a.depth, &order);
         Some(a)
+    }
+
+    /// The sphere and box structure.
+    #[inline]
+    pub(crate) fn region(&self) -> &Region {
+        &self.region
     }
 
     /// Number of slots (triangles).
@@ -218,14 +234,7 @@ impl Accel {
     #[inline]
     pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
         let s = slot as usize;
-        let [v0, v1, v2, _] = self.verts[s];
-        (self.index[s] as usize, [v0, v1, v2])
-    }
-
-    /// The sphere/box order key of `slot`: left child first, then ascending entry.
-    #[inline]
-    pub(super) fn bbox_key(&self, slot: usize) -> u64 {
-        (u64::from(self.path[slot]) << 32) | u64::from(self.entry[slot])
+        (self.index[s] as usize, self.verts[s])
     }
 
     /// The line order key of `slot` (see the module documentation): `t0` is the line's
@@ -267,84 +276,6 @@ impl Accel {
             s = usize::from(c.index);
         }
         (u64::from(key) << 32) | u64::from(self.entry[slot])
-    }
-
-    /// Every slot whose triangle `test` accepts among the leaves whose boxes overlap `b`,
-    /// into `out` in RenderWare order (left child first, ascending entry).
-    pub(crate) fn bbox_hits(
-        &self,
-        b: &BBox,
-        mut test: impl FnMut(&[V3d; 3]) -> Option<(V3d, f32)>,
-        out: &mut Vec<Hit>,
-    ) {
-        out.clear();
-        let mut stack = [0u32; 64];
-        let mut sp = 1usize;
-        let (inf, sup) = (Vec3A::from(b.inf), Vec3A::from(b.sup));
-        if !overlap(&self.nodes[0], inf, sup) {
-            return;
-        }
-        while sp > 0 {
-            sp -= 1;
-            let n = &self.nodes[stack[sp] as usize];
-            if n.count() > 0 {
-                for s in n.first()..n.first() + n.count() {
-                    let [v0, v1, v2, _] = self.verts[s as usize];
-                    if let Some((nrm, d)) = test(&[v0, v1, v2]) {
-                        out.push((self.bbox_key(s as usize), s, nrm, d));
-                    }
-                }
-                continue;
-            }
-            for c in [n.first(), n.first() + 1] {
-                if overlap(&self.nodes[c as usize], inf, sup) && sp < stack.len() {
-                    stack[sp] = c;
-                    sp += 1;
-                }
-            }
-        }
-        out.sort_unstable_by_key(|h| h.0);
-    }
-
-    /// [`Accel::bbox_hits`] for a sphere: `cube` is its padded bounding cube; `test` gets
-    /// each triangle with its step-2 normal computed ahead
-    /// ([`crate::intersection::sphere_triangle_normal`]), so that
-    /// [`crate::intersection::sphere_triangle_with_normal`] gives the hits of `bbox_hits`
-    /// with the scalar test, bit for bit.
-    pub(crate) fn sphere_hits(
-        &self,
-        cube: &BBox,
-        mut test: impl FnMut(&[V3d; 3], Option<V3d>) -> Option<(V3d, f32)>,
-        out: &mut Vec<Hit>,
-    ) {
-        out.clear();
-        let mut stack = [0u32; 64];
-        let mut sp = 1usize;
-        let (inf, sup) = (Vec3A::from(cube.inf), Vec3A::from(cube.sup));
-        if !overlap(&self.nodes[0], inf, sup) {
-            return;
-        }
-        while sp > 0 {
-            sp -= 1;
-            let n = &self.nodes[stack[sp] as usize];
-            if n.count() > 0 {
-                let (f, c) = (n.first() as usize, n.count() as usize);
-                for (k, &[v0, v1, v2, nh]) in self.verts[f..f + c].iter().enumerate() {
-                    let nh = (!nh.x.is_nan()).then_some(nh);
-                    if let Some((nrm, d)) = test(&[v0, v1, v2], nh) {
-                        out.push((self.bbox_key(f + k), (f + k) as u32, nrm, d));
-                    }
-                }
-                continue;
-            }
-            for c in [n.first(), n.first() + 1] {
-                if overlap(&self.nodes[c as usize], inf, sup) && sp < stack.len() {
-                    stack[sp] = c;
-                    sp += 1;
-                }
-            }
-        }
-        out.sort_unstable_by_key(|h| h.0);
     }
 
     /// Every slot hit by the line, into `out` in RenderWare order (the tight-box walk of
@@ -493,11 +424,6 @@ pub(super) fn build_bvh(items: &mut [Item], leaf_max: usize) -> (Vec<WNode>, Vec
 /// `v` in the slot order `order`.
 fn permute<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
     order.iter().map(|&s| v[s as usize]).collect()
-}
-
-#[inline]
-pub(super) fn overlap(n: &WNode, inf: Vec3A, sup: Vec3A) -> bool {
-    n.lo().cmple(sup).all() && inf.cmple(n.hi()).all()
 }
 
 /// A line prepared for the slab test: `start + t·delta`, boxes grown by `pad`.
@@ -696,90 +622,5 @@ mod tests {
             total += got.len();
         }
         assert!(total > 500, "{total} hits");
-    }
-
-    /// The four-lane sphere path reports exactly the hits of the plain box walk with the
-    /// scalar test (same slots, order, normal and distance bits), hostile vertices,
-    /// degenerate triangles and exact tangency included.
-    #[test]
-    fn sphere_hits_equal_bbox_hits_bit_for_bit() {
-        use crate::intersection::{sphere_triangle, sphere_triangle_with_normal};
-        use rw_core::types::Sphere;
-        let mut verts = Vec::new();
-        let mut tris = Vec::new();
-        for i in 0..30u16 {
-            for j in 0..30u16 {
-                let (x, z) = (f32::from(i), f32::from(j));
-                let y = ((x * 0.7).sin() + (z * 0.3).cos()) * 0.5;
-                verts.push(V3d::new(x, if (i + j) % 97 == 5 { f32::NAN } else { y }, z));
-            }
-        }
-        for i in 0..29u16 {
-            for j in 0..29u16 {
-                let a = i * 30 + j;
-                tris.push([a, a + 1, a + 30]);
-                tris.push([a + 1, a + 31, a + 30]);
-                if (i * j) % 13 == 1 {
-                    tris.push([a, a, a + 1]); // degenerate
-                }
-            }
-        }
-        let tree = build(&verts, &tris).unwrap();
-        let acc = Accel::build(&tree, &verts, &tris).unwrap();
-        let test = |s: &Sphere, v: &[V3d; 3]| {
-            sphere_triangle(s, v[0], v[1], v[2]).map(|h| (h.normal, h.distance / s.radius))
-        };
-        let bits = |h: &Hit| (h.0, h.1, h.2.to_array().map(f32::to_bits), h.3.to_bits());
-        let mut total = 0;
-        let mut spheres: Vec<Sphere> = (0..200)
-            .map(|k| {
-                let kf = k as f32;
-                Sphere {
-                    center: V3d::new(
-                        (kf * 0.37) % 29.0,
-                        (kf * 0.11) % 1.5 - 0.5,
-                        (kf * 0.73) % 29.0,
-                    ),
-                    radius: 0.25 + (kf * 0.13) % 3.0,
-                }
-            })
-            .collect();
-        // A sphere exactly tangent to the corner vertex (0, 0.5, 0) from below (R-ST-4,
-        // step 5); its triangles share nodes with NaN-vertex triangles.
-        spheres.push(Sphere {
-            center: V3d::new(0.0, -0.5, 0.0),
-            radius: 1.0,
-        });
-        for s in &spheres {
-            let r = s.radius * 1.001;
-            let cube = BBox {
-                sup: s.center + V3d::splat(r),
-                inf: s.center - V3d::splat(r),
-            };
-            let (mut want, mut got) = (Vec::new(), Vec::new());
-            acc.bbox_hits(&cube, |v| test(s, v), &mut want);
-            acc.sphere_hits(
-                &cube,
-                |v, nh| {
-                    sphere_triangle_with_normal(s, v, nh).map(|h| (h.normal, h.distance / s.radius))
-                },
-                &mut got,
-            );
-            let w: Vec<_> = want.iter().map(bits).collect();
-            let g: Vec<_> = got.iter().map(bits).collect();
-            assert_eq!(g, w, "sphere {s:?}");
-            // Both are the brute-force set.
-            let mut idx: Vec<usize> = got.iter().map(|h| acc.triangle(h.1).0).collect();
-            idx.sort_unstable();
-            let brute: Vec<usize> = (0..tris.len())
-                .filter(|&i| {
-                    let t = tris[i].map(|j| verts[usize::from(j)]);
-                    test(s, &t).is_some()
-                })
-                .collect();
-            assert_eq!(idx, brute, "sphere {s:?}");
-            total += got.len();
-        }
-        assert!(total > 1000, "{total} hits");
     }
 }

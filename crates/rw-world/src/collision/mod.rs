@@ -15,6 +15,7 @@
 
 mod accel;
 pub mod query;
+mod region;
 pub mod stream;
 pub mod tree;
 mod world_accel;

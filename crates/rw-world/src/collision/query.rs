@@ -24,7 +24,7 @@ use super::{
 };
 use crate::intersection::{
     bbox_triangle, line_sphere, line_sphere_distance, line_triangle, sphere_bbox, sphere_sphere,
-    sphere_triangle, sphere_triangle_with_normal, SphereTriangleHit,
+    sphere_triangle, SphereTriangleHit,
 };
 
 /// Line hits are accepted for `t ∈ [−1e-5, 1 + 1e-5]` (R-LT-4).
@@ -119,28 +119,6 @@ fn sphere_cube(s: &Sphere) -> BBox {
 #[inline]
 fn unit_normal(v: &[V3d; 3]) -> V3d {
     (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
-}
-
-thread_local! {
-    /// The hit buffer of sphere and box queries, kept between queries of a thread.
-    static HITS: std::cell::Cell<Vec<Hit>> = const { std::cell::Cell::new(Vec::new()) };
-}
-
-/// The thread's hit buffer, taken for one query and given back on drop (a query started
-/// from a callback gets a fresh one: no shared borrow).
-struct Scratch(Vec<Hit>);
-
-impl Scratch {
-    fn take() -> Scratch {
-        Scratch(HITS.with(|h| h.take()))
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let v = std::mem::take(&mut self.0);
-        HITS.with(|h| h.set(v));
-    }
 }
 
 /// A sphere–triangle hit as reported: the normal and `distance / r` (§3.2; 0 for r = 0).
@@ -487,35 +465,38 @@ impl<'w> CollisionWorld<'w> {
                     Prim::Box(b) => *b,
                     Prim::Line { .. } => unreachable!("matched above"),
                 };
-                let mut scratch = Scratch::take();
-                let hits = &mut scratch.0;
-                for id in self.walk.sectors_in_bbox(&cube) {
+                let _ = self.walk.for_sectors_in_bbox(&cube, |id| {
                     if let Some((tree, _, acc)) = self.accelerated(id) {
                         if !bbox_overlap(&tree.bbox, &cube) {
-                            continue;
+                            return ControlFlow::Continue(());
                         }
-                        match p {
-                            Prim::Sphere(s) => acc.sphere_hits(
-                                &cube,
-                                |v, nh| sphere_result(s, sphere_triangle_with_normal(s, v, nh)),
-                                hits,
-                            ),
-                            _ => acc.bbox_hits(&cube, |v| test_triangle(p, v), hits),
-                        }
-                        if report(id, acc, p, hits, cb).is_break() {
-                            return;
-                        }
-                        continue;
+                        return match p {
+                            Prim::Sphere(s) => acc.region().for_sphere(s, &cube, |index, v, h| {
+                                let (normal, d) = sphere_result(s, Some(h)).unwrap_or_default();
+                                let ct = CollisionTriangle {
+                                    normal,
+                                    point: v[0],
+                                    index,
+                                    vertices: *v,
+                                };
+                                cb(id, &ct, d)
+                            }),
+                            _ => acc.region().for_box(&cube, |index, v| {
+                                let ct = CollisionTriangle {
+                                    normal: unit_normal(v),
+                                    point: v[0],
+                                    index,
+                                    vertices: *v,
+                                };
+                                cb(id, &ct, 0.0)
+                            }),
+                        };
                     }
-                    if let Some(t) = self.tris(id, brute) {
-                        let mut far = T_MAX;
-                        if t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d))
-                            .is_break()
-                        {
-                            return;
-                        }
+                    match self.tris(id, brute) {
+                        Some(t) => t.for_all(p, &mut T_MAX.clone(), false, &mut |ct, d| cb(id, ct, d)),
+                        None => ControlFlow::Continue(()),
                     }
-                }
+                });
             }
         }
     }
