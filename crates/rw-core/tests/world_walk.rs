@@ -468,7 +468,11 @@ fn deep_trees_walk_in_pre_order() {
         sup: V3d::splat(20.0),
         inf: V3d::splat(-20.0),
     };
-    let ids: Vec<u32> = walk.sectors_in_bbox(&everything).iter().map(|s| s.0).collect();
+    let ids: Vec<u32> = walk
+        .sectors_in_bbox(&everything)
+        .iter()
+        .map(|s| s.0)
+        .collect();
     assert_eq!(ids, (0..301).collect::<Vec<u32>>());
     let mut seen = Vec::new();
     let flow = walk.for_sectors_in_bbox(&everything, |s| {

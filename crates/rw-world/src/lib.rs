@@ -10,7 +10,8 @@
 //! * [`simple_bsp`] — a small median-split world builder for tests and benchmarks (not
 //!   RtWorldImport).
 
-#![forbid(unsafe_code)]
+// Unsafe code only in the AVX packet test (`collision::region`), behind a CPU check.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod collision;

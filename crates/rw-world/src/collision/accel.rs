@@ -165,7 +165,7 @@ impl Accel {
             entry: Vec::new(),
             path: Vec::new(),
             depth: Vec::new(),
-            region: Region::build(&[]),
+            region: Region::build(&[], &[]),
         };
         let mut ordered = Vec::with_capacity(n);
         let mut items = Vec::with_capacity(n);
@@ -199,8 +199,9 @@ impl Accel {
             return None;
         }
         ordered.sort_unstable_by_key(|o| o.0);
+        let paths: Vec<u32> = ordered.iter().map(|o| (o.0 >> 32) as u32).collect();
         let ordered: Vec<Entry> = ordered.into_iter().map(|o| o.1).collect();
-        a.region = Region::build(&ordered);
+        a.region = Region::build(&ordered, &paths);
         let (nodes, order) = build_bvh(&mut items, LEAF_MAX);
         a.nodes = nodes;
         // Slots into leaf order.

@@ -493,7 +493,9 @@ impl<'w> CollisionWorld<'w> {
                         };
                     }
                     match self.tris(id, brute) {
-                        Some(t) => t.for_all(p, &mut T_MAX.clone(), false, &mut |ct, d| cb(id, ct, d)),
+                        Some(t) => {
+                            t.for_all(p, &mut T_MAX.clone(), false, &mut |ct, d| cb(id, ct, d))
+                        }
                         None => ControlFlow::Continue(()),
                     }
                 });

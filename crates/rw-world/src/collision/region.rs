@@ -4,11 +4,11 @@
 //!
 //! RenderWare reports a sector's sphere and box hits in the order of its collision-tree walk:
 //! left child first, and ascending entry inside a leaf ([`super::tree::CollTree`]). This
-//! structure keeps the triangles **in that order**, four to a [`Packet`] (vertices and the
-//! R-ST-2 unit normal lane by lane), and builds a 4-wide hierarchy bottom-up over runs of
-//! consecutive packets: each node covers a contiguous range of slots, so a depth-first walk
-//! that takes children left to right meets the hits already in callback order — nothing is
-//! collected or sorted, and the callback runs during the walk.
+//! structure keeps the triangles **in that order**, eight to a [`Packet`] (vertices and the
+//! R-ST-2 unit normal lane by lane), and builds a 4-wide hierarchy that follows the tree's
+//! own subtrees: each node and packet covers a contiguous range of slots, so a depth-first
+//! walk that takes children left to right meets the hits already in callback order —
+//! nothing is collected or sorted, and the callback runs during the walk.
 //!
 //! A packet's four sphere tests (R-ST-2 steps 1, 3 and 5) and box rejections (R-BT-2) run
 //! as four-lane operations with the scalar tests' own operations in the same order, so
@@ -24,18 +24,18 @@ use rw_core::types::{BBox, Sphere, V3d};
 use super::accel::Item;
 use crate::intersection::{bbox_triangle, sphere_triangle_with_normal, SphereTriangleHit};
 
-/// Packets in one leaf.
-const LEAF_PACKETS: usize = 2;
-/// A child lane that is a leaf: bit 31, the packet count in bits 24..31, the first packet.
+/// Triangles in a packet (a leaf of the hierarchy).
+const LANES: usize = 8;
+/// A child lane that is a packet: bit 31 and the packet's index.
 const LEAF: u32 = 1 << 31;
 
-/// Four triangles lane by lane: `v[k][axis]` is vertex `k`'s coordinate, `n[axis]` the
+/// Eight triangles lane by lane: `v[k][axis]` is vertex `k`'s coordinate, `n[axis]` the
 /// unit normal of R-ST-2 step 2 ([`crate::intersection::sphere_triangle_normal`]).
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 struct Packet {
-    v: [[Vec4; 3]; 3],
-    n: [Vec4; 3],
+    v: [[[f32; LANES]; 3]; 3],
+    n: [[f32; LANES]; 3],
 }
 
 /// A 4-wide node: per lane (child) its box and either a node index or a leaf ([`LEAF`]).
@@ -58,122 +58,388 @@ pub(super) struct Entry {
     pub(super) normal: Option<V3d>,
 }
 
+/// The collision tree over the sorted entries during the build: the range `first..end`
+/// and, unless it is small enough for one packet, its two halves.
+struct Split {
+    first: usize,
+    end: usize,
+    kids: Option<Box<[Split; 2]>>,
+}
+
+impl Split {
+    /// The subtree of `paths[first..end]` (sorted) below depth `depth`: split where bit
+    /// `31 − depth` turns to 1; a range whose paths all agree there goes one level down,
+    /// and past the deepest level a range too big for a packet is halved.
+    fn new(paths: &[u32], first: usize, end: usize, depth: u32) -> Split {
+        let mut depth = depth;
+        loop {
+            if end - first <= LANES {
+                return Split {
+                    first,
+                    end,
+                    kids: None,
+                };
+            }
+            let mid = if depth < 32 {
+                let bit = 1u32 << (31 - depth);
+                first + paths[first..end].partition_point(|p| p & bit == 0)
+            } else {
+                (first + end) / 2
+            };
+            if mid == first || mid == end {
+                depth += 1;
+                continue;
+            }
+            let next = depth.saturating_add(1);
+            return Split {
+                first,
+                end,
+                kids: Some(Box::new([
+                    Split::new(paths, first, mid, next),
+                    Split::new(paths, mid, end, next),
+                ])),
+            };
+        }
+    }
+}
+
 /// The sphere and box structure of one sector (see the module documentation).
 #[derive(Debug, Clone)]
 pub(crate) struct Region {
     nodes: Vec<Node>,
     root: u32,
     packets: Vec<Packet>,
-    /// Per packet: the lanes in use (bits 0–3) and, of those, the lanes whose vertices and
-    /// normal are all finite (bits 4–7), where the four-lane tests decide exactly.
-    lanes: Vec<u8>,
-    /// Per slot: the triangle's index in the sector.
+    /// Per packet: the lanes in use (bits 0–7) and, of those, the lanes whose vertices and
+    /// normal are all finite (bits 8–15), where the packet tests decide exactly.
+    lanes: Vec<u16>,
+    /// Per packet lane: the triangle's index in the sector.
     index: Vec<u32>,
 }
 
-impl Region {
-    /// The structure over `entries`, given in RenderWare's sphere/box callback order.
-    pub(super) fn build(entries: &[Entry]) -> Region {
-        let mut packets = Vec::with_capacity(entries.len().div_ceil(4));
-        let mut lanes = Vec::with_capacity(packets.capacity());
-        for chunk in entries.chunks(4) {
-            let mut p = Packet {
-                v: [[Vec4::ZERO; 3]; 3],
-                n: [Vec4::splat(f32::NAN); 3],
-            };
-            let mut bits = 0u8;
-            for (l, e) in chunk.iter().enumerate() {
-                for k in 0..3 {
-                    for a in 0..3 {
-                        p.v[k][a][l] = e.v[k][a];
-                    }
-                }
-                let n = e.normal.unwrap_or(V3d::NAN);
-                for a in 0..3 {
-                    p.n[a][l] = n[a];
-                }
-                bits |= 1 << l;
-                if e.v.iter().all(|v| v.is_finite()) && n.is_finite() {
-                    bits |= 0x10 << l;
-                }
-            }
-            packets.push(p);
-            lanes.push(bits);
+/// A sphere's values for the packet test, one splat per lane.
+struct SphereLanes {
+    c: [f32; 3],
+    r: f32,
+    r2: f32,
+}
+
+/// The packet test's answer: lanes passing R-ST-2 steps 1 and 3, lanes with a vertex inside
+/// (step 5), lanes that steps 6 or 7 separate (when the test ran them), and step 3's plane
+/// distances.
+struct SphereTest {
+    pass: u32,
+    inside: u32,
+    separated: Option<u32>,
+    d: [f32; LANES],
+}
+
+/// R-ST-2 steps 1, 3 and 5 on a packet, four lanes at a time (SSE2), with the scalar test's
+/// operations in its order (`Vec3::dot` is `(x + y) + z`).
+fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
+    let c = q.c.map(Vec4::splat);
+    let (r, nr, r2) = (Vec4::splat(q.r), Vec4::splat(-q.r), Vec4::splat(q.r2));
+    let mut t = SphereTest {
+        pass: 0,
+        inside: 0,
+        separated: None,
+        d: [0.0; LANES],
+    };
+    for h in 0..2 {
+        let at = |x: &[f32; LANES]| Vec4::from_slice(&x[4 * h..4 * h + 4]);
+        let vc =
+            p.v.map(|v| [at(&v[0]) - c[0], at(&v[1]) - c[1], at(&v[2]) - c[2]]);
+        let n = [at(&p.n[0]), at(&p.n[1]), at(&p.n[2])];
+        let mut out = BVec4A::FALSE;
+        for a in 0..3 {
+            let lo = vc[0][a].min(vc[1][a]).min(vc[2][a]);
+            let hi = vc[0][a].max(vc[1][a]).max(vc[2][a]);
+            out |= lo.cmpgt(r) | hi.cmplt(nr);
         }
-        // Leaves of LEAF_PACKETS consecutive packets, then levels of four consecutive
-        // children up to one root: every node covers a contiguous range of slots.
-        let mut level: Vec<(V3d, V3d, u32)> = entries
-            .chunks(4 * LEAF_PACKETS)
-            .enumerate()
-            .map(|(i, c)| {
-                let (mut lo, mut hi) = (V3d::INFINITY, V3d::NEG_INFINITY);
-                for e in c {
-                    let it = Item::new(e.v, 0);
-                    lo = lo.min(it.lo);
-                    hi = hi.max(it.hi);
-                }
-                let first = (i * LEAF_PACKETS) as u32;
-                let count = c.len().div_ceil(4) as u32;
-                (lo, hi, LEAF | (count << 24) | first)
-            })
-            .collect();
-        let mut nodes = Vec::new();
-        loop {
-            let mut up = Vec::with_capacity(level.len().div_ceil(4));
-            for group in level.chunks(4) {
-                let mut n = Node {
-                    lo: [Vec4::NAN; 3],
-                    hi: [Vec4::NAN; 3],
-                    child: [0; 4],
-                };
-                let (mut lo, mut hi) = (V3d::INFINITY, V3d::NEG_INFINITY);
-                for (l, &(clo, chi, c)) in group.iter().enumerate() {
-                    for a in 0..3 {
-                        n.lo[a][l] = clo[a];
-                        n.hi[a][l] = chi[a];
+        let d = vc[0][0] * n[0] + vc[0][1] * n[1] + vc[0][2] * n[2];
+        let near = d.cmpge(nr) & d.cmple(r);
+        let l2 = |v: &[Vec4; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        let inside = l2(&vc[0]).cmple(r2) | l2(&vc[1]).cmple(r2) | l2(&vc[2]).cmple(r2);
+        t.pass |= (!out & near).bitmask() << (4 * h);
+        t.inside |= inside.bitmask() << (4 * h);
+        d.write_to_slice(&mut t.d[4 * h..4 * h + 4]);
+    }
+    t
+}
+
+/// [`sphere_lanes_sse`] eight lanes at a time (AVX; the same operations, no FMA).
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(unsafe_code)]
+unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
+    use std::arch::x86_64::*;
+    let c = q.c.map(|x| _mm256_set1_ps(x));
+    let (r, nr, r2) = (
+        _mm256_set1_ps(q.r),
+        _mm256_set1_ps(-q.r),
+        _mm256_set1_ps(q.r2),
+    );
+    // SAFETY: the packet's arrays are 32-byte aligned (`repr(align(32))`, rows of 8 f32).
+    let ld = |x: &[f32; LANES]| unsafe { _mm256_load_ps(x.as_ptr()) };
+    let vc = p.v.map(|v| {
+        [
+            _mm256_sub_ps(ld(&v[0]), c[0]),
+            _mm256_sub_ps(ld(&v[1]), c[1]),
+            _mm256_sub_ps(ld(&v[2]), c[2]),
+        ]
+    });
+    let mut out = _mm256_setzero_ps();
+    for a in 0..3 {
+        let lo = _mm256_min_ps(_mm256_min_ps(vc[0][a], vc[1][a]), vc[2][a]);
+        let hi = _mm256_max_ps(_mm256_max_ps(vc[0][a], vc[1][a]), vc[2][a]);
+        out = _mm256_or_ps(out, _mm256_cmp_ps::<_CMP_GT_OQ>(lo, r));
+        out = _mm256_or_ps(out, _mm256_cmp_ps::<_CMP_LT_OQ>(hi, nr));
+    }
+    let d = _mm256_add_ps(
+        _mm256_add_ps(
+            _mm256_mul_ps(vc[0][0], ld(&p.n[0])),
+            _mm256_mul_ps(vc[0][1], ld(&p.n[1])),
+        ),
+        _mm256_mul_ps(vc[0][2], ld(&p.n[2])),
+    );
+    let near = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_GE_OQ>(d, nr),
+        _mm256_cmp_ps::<_CMP_LE_OQ>(d, r),
+    );
+    let dot = |a: &[__m256; 3], b: &[__m256; 3]| {
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+            _mm256_mul_ps(a[2], b[2]),
+        )
+    };
+    let le = |a, b| _mm256_cmp_ps::<_CMP_LE_OQ>(a, b);
+    let gt = |a, b| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
+    let l2 = [
+        dot(&vc[0], &vc[0]),
+        dot(&vc[1], &vc[1]),
+        dot(&vc[2], &vc[2]),
+    ];
+    let inside = _mm256_or_ps(_mm256_or_ps(le(l2[0], r2), le(l2[1], r2)), le(l2[2], r2));
+    let pass = _mm256_andnot_ps(out, near);
+    let mut t = SphereTest {
+        pass: _mm256_movemask_ps(pass) as u32,
+        inside: _mm256_movemask_ps(inside) as u32,
+        separated: None,
+        d: [0.0; LANES],
+    };
+    // SAFETY: `t.d` holds 8 f32.
+    unsafe { _mm256_storeu_ps(t.d.as_mut_ptr(), d) };
+    if t.pass & !t.inside == 0 {
+        return t;
+    }
+    // 6. Vertex-region separation from the nearest vertex k (ties to the lower index):
+    // vc[k]·vc[j] > l2[k] for both others (a product of two values is the same either way
+    // round, so each pair's dot is computed once).
+    let d01 = dot(&vc[0], &vc[1]);
+    let d12 = dot(&vc[1], &vc[2]);
+    let d20 = dot(&vc[2], &vc[0]);
+    let k0 = _mm256_and_ps(le(l2[0], l2[1]), le(l2[0], l2[2]));
+    let k1 = _mm256_andnot_ps(k0, le(l2[1], l2[2]));
+    let k2 = _mm256_andnot_ps(
+        _mm256_or_ps(k0, k1),
+        _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
+    );
+    let s0 = _mm256_and_ps(gt(d01, l2[0]), gt(d20, l2[0]));
+    let s1 = _mm256_and_ps(gt(d12, l2[1]), gt(d01, l2[1]));
+    let s2 = _mm256_and_ps(gt(d20, l2[2]), gt(d12, l2[2]));
+    let mut sep = _mm256_or_ps(
+        _mm256_or_ps(_mm256_and_ps(k0, s0), _mm256_and_ps(k1, s1)),
+        _mm256_and_ps(k2, s2),
+    );
+    // 7. Edge separation, each edge (a, b) with the third vertex; an edge of zero length
+    // (`ee <= 0`) is skipped.
+    for (a, b, third) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
+        let e = [
+            _mm256_sub_ps(vc[b][0], vc[a][0]),
+            _mm256_sub_ps(vc[b][1], vc[a][1]),
+            _mm256_sub_ps(vc[b][2], vc[a][2]),
+        ];
+        let ee = dot(&e, &e);
+        let f = _mm256_div_ps(dot(&vc[a], &e), ee);
+        let w = [
+            _mm256_sub_ps(vc[a][0], _mm256_mul_ps(e[0], f)),
+            _mm256_sub_ps(vc[a][1], _mm256_mul_ps(e[1], f)),
+            _mm256_sub_ps(vc[a][2], _mm256_mul_ps(e[2], f)),
+        ];
+        let w2 = dot(&w, &w);
+        let edge = _mm256_and_ps(
+            gt(w2, r2),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(w2, dot(&w, &vc[third])),
+        );
+        let skip = le(ee, _mm256_setzero_ps());
+        sep = _mm256_or_ps(sep, _mm256_andnot_ps(skip, edge));
+    }
+    t.separated = Some(_mm256_movemask_ps(sep) as u32);
+    t
+}
+
+/// Whether [`sphere_lanes_avx`] can run here.
+fn avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+impl Region {
+    /// The structure over `entries`, given in RenderWare's sphere/box callback order, with
+    /// each entry's leaf path in the collision tree (bit `31 − k`: right child at depth `k`;
+    /// the entries are sorted on it). The hierarchy follows the tree: a subtree of at most
+    /// [`LANES`] triangles becomes one packet, and each node takes the four grandchildren of
+    /// a split, so every node and packet covers a contiguous range of slots and stays as
+    /// compact as the tree's own cells.
+    pub(super) fn build(entries: &[Entry], paths: &[u32]) -> Region {
+        let mut r = Region {
+            nodes: Vec::new(),
+            root: 0,
+            packets: Vec::new(),
+            lanes: Vec::new(),
+            index: Vec::new(),
+        };
+        if entries.is_empty() {
+            return r;
+        }
+        let tree = Split::new(paths, 0, entries.len(), 0);
+        let (_, root) = r.emit(&tree, entries);
+        r.root = match root {
+            c if c & LEAF != 0 => {
+                // A single packet: give it a node of its own.
+                let (lo, hi) = r.packet_box(entries, &tree);
+                r.node(&[(lo, hi, c)])
+            }
+            c => c,
+        };
+        r
+    }
+
+    /// Appends the packet or node for `t`; returns its box and child code.
+    fn emit(&mut self, t: &Split, entries: &[Entry]) -> ((V3d, V3d), u32) {
+        match &t.kids {
+            None => {
+                let b = self.packet_box(entries, t);
+                let code = LEAF | self.packets.len() as u32;
+                self.packet(&entries[t.first..t.end]);
+                (b, code)
+            }
+            Some(kids) => {
+                let mut lanes = Vec::with_capacity(4);
+                for k in kids.iter() {
+                    match &k.kids {
+                        Some(g) => lanes.extend(g.iter()),
+                        None => lanes.push(k),
                     }
-                    n.child[l] = c;
+                }
+                let mut children = Vec::with_capacity(4);
+                for c in lanes {
+                    let ((lo, hi), code) = self.emit(c, entries);
+                    children.push((lo, hi, code));
+                }
+                let (mut lo, mut hi) = (V3d::INFINITY, V3d::NEG_INFINITY);
+                for &(clo, chi, _) in &children {
                     lo = lo.min(clo);
                     hi = hi.max(chi);
                 }
-                up.push((lo, hi, nodes.len() as u32));
-                nodes.push(n);
+                ((lo, hi), self.node(&children))
             }
-            if up.len() <= 1 {
-                break;
-            }
-            level = up;
-        }
-        Region {
-            root: nodes.len().saturating_sub(1) as u32,
-            nodes,
-            packets,
-            lanes,
-            index: entries.iter().map(|e| e.index).collect(),
         }
     }
 
-    /// Calls `leaf(first, count)` for every leaf whose box overlaps `inf..sup` (faces
-    /// included) and passes `keep`, in slot order; stops at `Break`. `keep(lo, hi)` gets a
-    /// node's four child boxes lane by lane and returns the lanes to keep.
+    /// The box of `t`'s triangles (a NaN coordinate makes its axis unbounded, [`Item::new`]).
+    fn packet_box(&self, entries: &[Entry], t: &Split) -> (V3d, V3d) {
+        let (mut lo, mut hi) = (V3d::INFINITY, V3d::NEG_INFINITY);
+        for e in &entries[t.first..t.end] {
+            let it = Item::new(e.v, 0);
+            lo = lo.min(it.lo);
+            hi = hi.max(it.hi);
+        }
+        (lo, hi)
+    }
+
+    /// Appends a node over `children` (at most four: box and child code); returns its index.
+    fn node(&mut self, children: &[(V3d, V3d, u32)]) -> u32 {
+        let mut n = Node {
+            lo: [Vec4::NAN; 3],
+            hi: [Vec4::NAN; 3],
+            child: [0; 4],
+        };
+        for (l, &(clo, chi, c)) in children.iter().enumerate() {
+            for a in 0..3 {
+                n.lo[a][l] = clo[a];
+                n.hi[a][l] = chi[a];
+            }
+            n.child[l] = c;
+        }
+        self.nodes.push(n);
+        self.nodes.len() as u32 - 1
+    }
+
+    /// Appends a packet of up to [`LANES`] triangles.
+    fn packet(&mut self, chunk: &[Entry]) {
+        let mut p = Packet {
+            v: [[[0.0; LANES]; 3]; 3],
+            n: [[f32::NAN; LANES]; 3],
+        };
+        let mut bits = 0u16;
+        let mut index = [0u32; LANES];
+        for (l, e) in chunk.iter().enumerate() {
+            for k in 0..3 {
+                for a in 0..3 {
+                    p.v[k][a][l] = e.v[k][a];
+                }
+            }
+            let n = e.normal.unwrap_or(V3d::NAN);
+            for a in 0..3 {
+                p.n[a][l] = n[a];
+            }
+            bits |= 1 << l;
+            if e.v.iter().all(|v| v.is_finite()) && n.is_finite() {
+                bits |= 0x100 << l;
+            }
+            index[l] = e.index;
+        }
+        self.packets.push(p);
+        self.lanes.push(bits);
+        self.index.extend(index);
+    }
+
+    /// Calls `leaf(packet)` for every leaf whose box overlaps `inf..sup` (faces included)
+    /// and passes `keep`, in slot order; stops at `Break`. `keep(lo, hi)` gets a node's four
+    /// child boxes lane by lane and returns the lanes to keep.
     #[inline]
     fn walk(
         &self,
         inf: V3d,
         sup: V3d,
         keep: impl Fn(&[Vec4; 3], &[Vec4; 3]) -> u32,
-        mut leaf: impl FnMut(usize, usize) -> ControlFlow<()>,
+        mut leaf: impl FnMut(usize) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         if self.nodes.is_empty() {
             return ControlFlow::Continue(());
         }
         let (i, s) = (inf.to_array().map(Vec4::splat), sup.to_array().map(Vec4::splat));
-        let mut stack = [0u32; 64];
+        // Child codes: nodes and packets, popped left to right.
+        let mut stack = [0u32; 128];
         stack[0] = self.root;
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let n = &self.nodes[stack[sp] as usize];
+            let code = stack[sp];
+            if code & LEAF != 0 {
+                leaf((code & !LEAF) as usize)?;
+                continue;
+            }
+            let n = &self.nodes[code as usize];
             let mut hit: BVec4A = n.lo[0].cmple(s[0]) & n.hi[0].cmpge(i[0]);
             hit &= n.lo[1].cmple(s[1]) & n.hi[1].cmpge(i[1]);
             hit &= n.lo[2].cmple(s[2]) & n.hi[2].cmpge(i[2]);
@@ -182,32 +448,23 @@ impl Region {
                 continue;
             }
             mask &= keep(&n.lo, &n.hi);
-            if n.child[0] & LEAF != 0 {
-                // A node's children are all leaves or all nodes (the levels are uniform).
-                while mask != 0 {
-                    let c = n.child[mask.trailing_zeros() as usize];
-                    mask &= mask - 1;
-                    leaf((c & 0x00FF_FFFF) as usize, ((c >> 24) & 0x7F) as usize)?;
-                }
-            } else {
-                // Right to left, so that the leftmost is walked next.
-                while mask != 0 && sp < stack.len() {
-                    let l = 31 - mask.leading_zeros();
-                    mask &= !(1 << l);
-                    stack[sp] = n.child[l as usize];
-                    sp += 1;
-                }
+            // Right to left, so that the leftmost is walked next.
+            while mask != 0 && sp < stack.len() {
+                let l = 31 - mask.leading_zeros();
+                mask &= !(1 << l);
+                stack[sp] = n.child[l as usize];
+                sp += 1;
             }
         }
         ControlFlow::Continue(())
     }
 
-    /// Slot `slot`'s triangle: its index in the sector and its vertices.
+    /// Lane `l` of packet `pi`: the triangle's index in the sector and its vertices.
     #[inline]
-    fn triangle(&self, p: &Packet, slot: usize) -> (usize, [V3d; 3]) {
-        let l = slot & 3;
+    fn triangle(&self, pi: usize, l: usize) -> (usize, [V3d; 3]) {
+        let p = &self.packets[pi];
         let v = |k: usize| V3d::new(p.v[k][0][l], p.v[k][1][l], p.v[k][2][l]);
-        (self.index[slot] as usize, [v(0), v(1), v(2)])
+        (self.index[pi * LANES + l] as usize, [v(0), v(1), v(2)])
     }
 
     /// Every triangle the sphere hits (`RtIntersectionSphereTriangle`, R-ST-2), in callback
@@ -216,12 +473,43 @@ impl Region {
         &self,
         s: &Sphere,
         cube: &BBox,
+        f: impl FnMut(usize, &[V3d; 3], SphereTriangleHit) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        self.for_sphere_lanes(s, cube, avx(), f)
+    }
+
+    /// [`Region::for_sphere`] with the AVX packet test (`use_avx`, which the CPU must
+    /// have) or the SSE2 one.
+    fn for_sphere_lanes(
+        &self,
+        s: &Sphere,
+        cube: &BBox,
+        use_avx: bool,
+        f: impl FnMut(usize, &[V3d; 3], SphereTriangleHit) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let q = SphereLanes {
+            c: s.center.to_array(),
+            r: s.radius,
+            r2: s.radius * s.radius,
+        };
+        if use_avx && avx() {
+            // SAFETY: the CPU has AVX (checked just above).
+            #[allow(unsafe_code)]
+            self.sphere_walk(s, cube, f, |p| unsafe { sphere_lanes_avx(p, &q) })
+        } else {
+            self.sphere_walk(s, cube, f, |p| sphere_lanes_sse(p, &q))
+        }
+    }
+
+    #[inline(always)]
+    fn sphere_walk(
+        &self,
+        s: &Sphere,
+        cube: &BBox,
         mut f: impl FnMut(usize, &[V3d; 3], SphereTriangleHit) -> ControlFlow<()>,
+        test: impl Fn(&Packet) -> SphereTest,
     ) -> ControlFlow<()> {
         let c = s.center.to_array().map(Vec4::splat);
-        let r = Vec4::splat(s.radius);
-        let nr = Vec4::splat(-s.radius);
-        let r2 = Vec4::splat(s.radius * s.radius);
         // Children whose box is farther from the centre than the cube's half side, with a
         // margin of 1e-4 of the squared distance to the box's farthest corner: far beyond
         // any rounding of R-ST-2 (whose terms are products of `v − c`), so no triangle it
@@ -239,50 +527,41 @@ impl Region {
             }
             (!near.cmpgt(reach + far * 1e-4)).bitmask()
         };
-        self.walk(cube.inf, cube.sup, keep, |first, count| {
-            for pi in first..first + count {
-                let p = &self.packets[pi];
-                let lanes = u32::from(self.lanes[pi]);
-                let vc = p.v.map(|v| [v[0] - c[0], v[1] - c[1], v[2] - c[2]]);
-                // 1. Axis fast reject.
-                let mut out = BVec4A::FALSE;
-                for a in 0..3 {
-                    let lo = vc[0][a].min(vc[1][a]).min(vc[2][a]);
-                    let hi = vc[0][a].max(vc[1][a]).max(vc[2][a]);
-                    out |= lo.cmpgt(r) | hi.cmplt(nr);
-                }
-                // 3. Plane distance, as `Vec3::dot`: (x + y) + z.
-                let d = vc[0][0] * p.n[0] + vc[0][1] * p.n[1] + vc[0][2] * p.n[2];
-                let near = d.cmpge(nr) & d.cmple(r);
-                // 5. A vertex inside.
-                let l2 = |v: &[Vec4; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                let inside = l2(&vc[0]).cmple(r2) | l2(&vc[1]).cmple(r2) | l2(&vc[2]).cmple(r2);
-                let pass = (!out & near).bitmask();
-                let exact = lanes >> 4;
-                let hit = pass & inside.bitmask() & exact;
-                // Exact lanes that fail step 1 or 3 are rejected here, and those that pass
-                // step 5 are hits; the others go to the scalar test.
-                let mut todo = (lanes & 0xF) & (!exact | pass);
-                while todo != 0 {
-                    let l = todo.trailing_zeros() as usize;
-                    todo &= todo - 1;
-                    let slot = pi * 4 + l;
-                    let (index, v) = self.triangle(p, slot);
-                    let h = if hit & (1 << l) != 0 {
-                        SphereTriangleHit {
-                            normal: V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]),
-                            distance: -d[l],
-                        }
-                    } else {
-                        let nh = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
-                        let nh = (!nh.x.is_nan()).then_some(nh);
-                        match sphere_triangle_with_normal(s, &v, nh) {
-                            Some(h) => h,
-                            None => continue,
-                        }
-                    };
-                    f(index, &v, h)?;
-                }
+        self.walk(cube.inf, cube.sup, keep, |pi| {
+            let p = &self.packets[pi];
+            let lanes = u32::from(self.lanes[pi]);
+            let t = test(p);
+            let exact = lanes >> 8;
+            // Exact lanes that fail step 1 or 3 are rejected here, those that pass step 5
+            // are hits, and so are those that steps 6 and 7 do not separate when the test
+            // ran them; the others go to the scalar test.
+            let mut hit = t.pass & t.inside & exact;
+            if let Some(sep) = t.separated {
+                hit |= t.pass & exact & !t.inside & !sep;
+            }
+            let todo_exact = match t.separated {
+                Some(_) => hit,
+                None => t.pass,
+            };
+            let mut todo = (lanes & 0xFF) & (!exact | todo_exact);
+            while todo != 0 {
+                let l = todo.trailing_zeros() as usize;
+                todo &= todo - 1;
+                let (index, v) = self.triangle(pi, l);
+                let nh = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
+                let h = if hit & (1 << l) != 0 {
+                    SphereTriangleHit {
+                        normal: nh,
+                        distance: -t.d[l],
+                    }
+                } else {
+                    let nh = (!nh.x.is_nan()).then_some(nh);
+                    match sphere_triangle_with_normal(s, &v, nh) {
+                        Some(h) => h,
+                        None => continue,
+                    }
+                };
+                f(index, &v, h)?;
             }
             ControlFlow::Continue(())
         })
@@ -297,38 +576,47 @@ impl Region {
     ) -> ControlFlow<()> {
         let inf = b.inf.to_array().map(Vec4::splat);
         let sup = b.sup.to_array().map(Vec4::splat);
-        self.walk(b.inf, b.sup, |_, _| 0xF, |first, count| {
-            for pi in first..first + count {
+        self.walk(
+            b.inf,
+            b.sup,
+            |_, _| 0xF,
+            |pi| {
                 let p = &self.packets[pi];
                 let lanes = u32::from(self.lanes[pi]);
                 // R-BT-2: all three vertices outside one face plane. (No vertex is then
                 // inside, so R-BT-1 cannot accept first.)
-                let mut out = BVec4A::FALSE;
-                for a in 0..3 {
-                    let lo = p.v[0][a].min(p.v[1][a]).min(p.v[2][a]);
-                    let hi = p.v[0][a].max(p.v[1][a]).max(p.v[2][a]);
-                    out |= hi.cmplt(inf[a]) | lo.cmpgt(sup[a]);
+                let mut out = 0u32;
+                for h in 0..2 {
+                    let at = |x: &[f32; LANES]| Vec4::from_slice(&x[4 * h..4 * h + 4]);
+                    let mut o = BVec4A::FALSE;
+                    for a in 0..3 {
+                        let (v0, v1, v2) = (at(&p.v[0][a]), at(&p.v[1][a]), at(&p.v[2][a]));
+                        let lo = v0.min(v1).min(v2);
+                        let hi = v0.max(v1).max(v2);
+                        o |= hi.cmplt(inf[a]) | lo.cmpgt(sup[a]);
+                    }
+                    out |= o.bitmask() << (4 * h);
                 }
-                let mut todo = (lanes & 0xF) & !((lanes >> 4) & out.bitmask());
+                let mut todo = (lanes & 0xFF) & !((lanes >> 8) & out);
                 while todo != 0 {
                     let l = todo.trailing_zeros() as usize;
                     todo &= todo - 1;
-                    let (index, v) = self.triangle(p, pi * 4 + l);
+                    let (index, v) = self.triangle(pi, l);
                     if bbox_triangle(b, v[0], v[1], v[2]) {
                         f(index, &v)?;
                     }
                 }
-            }
-            ControlFlow::Continue(())
-        })
+                ControlFlow::Continue(())
+            },
+        )
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::tree::{build, CollTree};
     use crate::collision::accel::Accel;
+    use crate::collision::tree::{build, CollTree};
     use crate::intersection::sphere_triangle;
 
     /// A bumpy 30 × 30 grid with NaN vertices, degenerate triangles and huge coordinates.
@@ -427,29 +715,77 @@ mod tests {
 
     /// The region reports exactly the plain walk's sphere hits with the scalar test: the same
     /// triangles in the same order with the same normal and distance bits (hostile vertices,
-    /// degenerate triangles and tangency included).
+    /// degenerate triangles and tangency included), with the SSE2 and the AVX packet test.
     #[test]
     fn sphere_hits_are_the_plain_walk_bit_for_bit() {
         let (verts, tris) = hostile_grid();
         let tree = build(&verts, &tris).unwrap();
         let region = Accel::build(&tree, &verts, &tris).unwrap().region().clone();
-        let bits = |h: &SphereTriangleHit| (h.normal.to_array().map(f32::to_bits), h.distance.to_bits());
+        let bits =
+            |h: &SphereTriangleHit| (h.normal.to_array().map(f32::to_bits), h.distance.to_bits());
         let mut total = 0;
         for s in &spheres() {
             let cube = cube(s);
             let want = plain(&tree, &verts, &tris, &cube, |v| {
                 sphere_triangle(s, v[0], v[1], v[2]).map(|h| bits(&h))
             });
-            let mut got = Vec::new();
-            let _ = region.for_sphere(s, &cube, |i, v, h| {
-                assert_eq!(v, &tris[i].map(|k| verts[usize::from(k)]));
-                got.push((i, bits(&h)));
-                ControlFlow::Continue(())
-            });
-            assert_eq!(got, want, "sphere {s:?}");
-            total += got.len();
+            for use_avx in [false, true] {
+                let mut got = Vec::new();
+                let _ = region.for_sphere_lanes(s, &cube, use_avx, |i, v, h| {
+                    assert_eq!(v, &tris[i].map(|k| verts[usize::from(k)]));
+                    got.push((i, bits(&h)));
+                    ControlFlow::Continue(())
+                });
+                assert_eq!(got, want, "sphere {s:?}, AVX {use_avx}");
+                total += got.len();
+            }
         }
-        assert!(total > 5000, "{total} hits");
+        assert!(total > 10_000, "{total} hits");
+    }
+
+    /// The SSE2 and AVX packet tests agree bit for bit on every packet, NaN and ∞ lanes
+    /// included, and the AVX test's steps 6–7 decide as the scalar test does.
+    #[test]
+    fn packet_tests_agree() {
+        if !avx() {
+            return;
+        }
+        let (verts, tris) = hostile_grid();
+        let tree = build(&verts, &tris).unwrap();
+        let region = Accel::build(&tree, &verts, &tris).unwrap().region().clone();
+        let mut reached = 0;
+        for s in &spheres() {
+            let q = SphereLanes {
+                c: s.center.to_array(),
+                r: s.radius,
+                r2: s.radius * s.radius,
+            };
+            for (pi, p) in region.packets.iter().enumerate() {
+                let a = sphere_lanes_sse(p, &q);
+                #[allow(unsafe_code)]
+                // SAFETY: checked above.
+                let b = unsafe { sphere_lanes_avx(p, &q) };
+                assert_eq!((a.pass, a.inside), (b.pass, b.inside));
+                // Steps 6 and 7 as the scalar test runs them, on lanes that reach them.
+                if let Some(sep) = b.separated {
+                    for l in 0..LANES {
+                        let (finite, reach) = (
+                            region.lanes[pi] >> 8 & (1 << l) != 0,
+                            b.pass & !b.inside & (1 << l) != 0,
+                        );
+                        if finite && reach {
+                            let (_, v) = region.triangle(pi, l);
+                            let nh = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
+                            let scalar = sphere_triangle_with_normal(s, &v, Some(nh)).is_some();
+                            assert_eq!(sep & (1 << l) == 0, scalar, "sphere {s:?}, lane {l}");
+                            reached += 1;
+                        }
+                    }
+                }
+                assert_eq!(a.d.map(f32::to_bits), b.d.map(f32::to_bits));
+            }
+        }
+        assert!(reached > 1000, "{reached} lanes reached steps 6-7");
     }
 
     /// The same for boxes (`RtIntersectionBBoxTriangle`).
