@@ -37,9 +37,14 @@ fn main() {
     let sph = scene::spheres_in(1000, size);
     let a = run(&cw, &sph);
     // Best of 20 timings (not for callgrind, which counts only the first run's
-    // instructions the same way every time).
+    // instructions the same way every time). `SPHERE_PROBE_COLD=1` writes 128 MiB before
+    // each, so that every run starts from memory, not from the caches.
+    let cold = std::env::var_os("SPHERE_PROBE_COLD").is_some();
+    let mut flush = vec![0u8; if cold { 128 << 20 } else { 0 }];
     let best = (0..20)
-        .map(|_| {
+        .map(|i| {
+            flush.iter_mut().for_each(|b| *b = i as u8);
+            std::hint::black_box(&flush);
             let t = std::time::Instant::now();
             std::hint::black_box(run(&cw, &sph));
             t.elapsed()

@@ -16,6 +16,7 @@ use std::sync::OnceLock;
 use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
 use super::accel::{Accel, Hit, Ray};
+use super::region::reported_distance;
 use super::tree::{CollTree, SplitBounds};
 use super::world_accel::{Ray4, WorldAccel};
 use super::{
@@ -124,14 +125,7 @@ fn unit_normal(v: &[V3d; 3]) -> V3d {
 /// A sphere–triangle hit as reported: the normal and `distance / r` (§3.2; 0 for r = 0).
 #[inline]
 fn sphere_result(s: &Sphere, h: Option<SphereTriangleHit>) -> Option<(V3d, f32)> {
-    h.map(|h| {
-        let d = if s.radius > 0.0 {
-            h.distance / s.radius
-        } else {
-            0.0
-        };
-        (h.normal, d)
-    })
+    h.map(|h| (h.normal, reported_distance(s, h.distance)))
 }
 
 #[inline]
@@ -471,16 +465,17 @@ impl<'w> CollisionWorld<'w> {
                             return ControlFlow::Continue(());
                         }
                         return match p {
-                            Prim::Sphere(s) => acc.region().for_sphere(s, &cube, |index, v, h| {
-                                let (normal, d) = sphere_result(s, Some(h)).unwrap_or_default();
-                                let ct = CollisionTriangle {
-                                    normal,
-                                    point: v[0],
-                                    index,
-                                    vertices: *v,
-                                };
-                                cb(id, &ct, d)
-                            }),
+                            Prim::Sphere(s) => {
+                                acc.region().for_sphere(s, &cube, |index, v, normal, d| {
+                                    let ct = CollisionTriangle {
+                                        normal,
+                                        point: v[0],
+                                        index,
+                                        vertices: *v,
+                                    };
+                                    cb(id, &ct, d)
+                                })
+                            }
                             _ => acc.region().for_box(&cube, |index, v| {
                                 let ct = CollisionTriangle {
                                     normal: unit_normal(v),

@@ -22,7 +22,7 @@ use glam::{BVec4A, Vec4};
 use rw_core::types::{BBox, Sphere, V3d};
 
 use super::accel::Item;
-use crate::intersection::{bbox_triangle, sphere_triangle_with_normal, SphereTriangleHit};
+use crate::intersection::{bbox_triangle, sphere_triangle_with_normal};
 
 /// Triangles in a packet (a leaf of the hierarchy).
 const LANES: usize = 8;
@@ -123,9 +123,29 @@ struct SphereLanes {
     r2: f32,
 }
 
+impl SphereLanes {
+    fn new(s: &Sphere) -> SphereLanes {
+        SphereLanes {
+            c: s.center.to_array(),
+            r: s.radius,
+            r2: s.radius * s.radius,
+        }
+    }
+}
+
+/// The distance a sphere hit reports (§3.2): R-ST-2's `distance / r`, 0 for `r = 0`.
+#[inline]
+pub(crate) fn reported_distance(s: &Sphere, distance: f32) -> f32 {
+    if s.radius > 0.0 {
+        distance / s.radius
+    } else {
+        0.0
+    }
+}
+
 /// The packet test's answer: lanes passing R-ST-2 steps 1 and 3, lanes with a vertex inside
-/// (step 5), lanes that steps 6 or 7 separate (when the test ran them), and step 3's plane
-/// distances.
+/// (step 5), lanes that steps 6 or 7 separate (when the test ran them), and the distance a
+/// hit reports ([`reported_distance`] of minus step 3's plane distance).
 struct SphereTest {
     pass: u32,
     inside: u32,
@@ -133,8 +153,19 @@ struct SphereTest {
     d: [f32; LANES],
 }
 
+/// `−d / r` lane by lane as [`reported_distance`] computes it (`0` for `r ≤ 0`).
+#[inline]
+fn reported_lanes(d: Vec4, r: f32) -> Vec4 {
+    if r > 0.0 {
+        -d / Vec4::splat(r)
+    } else {
+        Vec4::ZERO
+    }
+}
+
 /// R-ST-2 steps 1, 3 and 5 on a packet, four lanes at a time (SSE2), with the scalar test's
 /// operations in its order (`Vec3::dot` is `(x + y) + z`).
+#[allow(clippy::needless_range_loop)] // axis `a` of three vertices
 fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
     let c = q.c.map(Vec4::splat);
     let (r, nr, r2) = (Vec4::splat(q.r), Vec4::splat(-q.r), Vec4::splat(q.r2));
@@ -161,7 +192,7 @@ fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
         let inside = l2(&vc[0]).cmple(r2) | l2(&vc[1]).cmple(r2) | l2(&vc[2]).cmple(r2);
         t.pass |= (!out & near).bitmask() << (4 * h);
         t.inside |= inside.bitmask() << (4 * h);
-        d.write_to_slice(&mut t.d[4 * h..4 * h + 4]);
+        reported_lanes(d, q.r).write_to_slice(&mut t.d[4 * h..4 * h + 4]);
     }
     t
 }
@@ -172,7 +203,7 @@ fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
 /// The CPU must have AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-#[allow(unsafe_code)]
+#[allow(unsafe_code, clippy::needless_range_loop)]
 unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
     use std::arch::x86_64::*;
     let c = q.c.map(|x| _mm256_set1_ps(x));
@@ -229,8 +260,14 @@ unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
         separated: None,
         d: [0.0; LANES],
     };
+    let reported = if q.r > 0.0 {
+        let minus = _mm256_xor_ps(d, _mm256_set1_ps(-0.0));
+        _mm256_div_ps(minus, r)
+    } else {
+        _mm256_setzero_ps()
+    };
     // SAFETY: `t.d` holds 8 f32.
-    unsafe { _mm256_storeu_ps(t.d.as_mut_ptr(), d) };
+    unsafe { _mm256_storeu_ps(t.d.as_mut_ptr(), reported) };
     if t.pass & !t.inside == 0 {
         return t;
     }
@@ -253,6 +290,12 @@ unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
         _mm256_or_ps(_mm256_and_ps(k0, s0), _mm256_and_ps(k1, s1)),
         _mm256_and_ps(k2, s2),
     );
+    let need = t.pass & !t.inside;
+    let sep6 = _mm256_movemask_ps(sep) as u32;
+    if need & !sep6 == 0 {
+        t.separated = Some(sep6);
+        return t;
+    }
     // 7. Edge separation, each edge (a, b) with the third vertex; an edge of zero length
     // (`ee <= 0`) is skipped.
     for (a, b, third) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
@@ -427,9 +470,14 @@ impl Region {
         if self.nodes.is_empty() {
             return ControlFlow::Continue(());
         }
-        let (i, s) = (inf.to_array().map(Vec4::splat), sup.to_array().map(Vec4::splat));
-        // Child codes: nodes and packets, popped left to right.
-        let mut stack = [0u32; 128];
+        let (i, s) = (
+            inf.to_array().map(Vec4::splat),
+            sup.to_array().map(Vec4::splat),
+        );
+        // Child codes: nodes and packets, popped left to right. A walk holds at most three
+        // siblings a level plus one: the tree is at most 19 nodes deep (32 path bits, then
+        // halving a leaf of up to 239 triangles, two levels a node).
+        let mut stack = [0u32; 64];
         stack[0] = self.root;
         let mut sp = 1usize;
         while sp > 0 {
@@ -468,12 +516,13 @@ impl Region {
     }
 
     /// Every triangle the sphere hits (`RtIntersectionSphereTriangle`, R-ST-2), in callback
-    /// order: `f(index, vertices, hit)`; `cube` is the sphere's padded bounding cube.
+    /// order: `f(index, vertices, normal, distance)` with the distance a hit reports
+    /// ([`reported_distance`]); `cube` is the sphere's padded bounding cube.
     pub(crate) fn for_sphere(
         &self,
         s: &Sphere,
         cube: &BBox,
-        f: impl FnMut(usize, &[V3d; 3], SphereTriangleHit) -> ControlFlow<()>,
+        f: impl FnMut(usize, &[V3d; 3], V3d, f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         self.for_sphere_lanes(s, cube, avx(), f)
     }
@@ -485,13 +534,9 @@ impl Region {
         s: &Sphere,
         cube: &BBox,
         use_avx: bool,
-        f: impl FnMut(usize, &[V3d; 3], SphereTriangleHit) -> ControlFlow<()>,
+        f: impl FnMut(usize, &[V3d; 3], V3d, f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let q = SphereLanes {
-            c: s.center.to_array(),
-            r: s.radius,
-            r2: s.radius * s.radius,
-        };
+        let q = SphereLanes::new(s);
         if use_avx && avx() {
             // SAFETY: the CPU has AVX (checked just above).
             #[allow(unsafe_code)]
@@ -506,7 +551,7 @@ impl Region {
         &self,
         s: &Sphere,
         cube: &BBox,
-        mut f: impl FnMut(usize, &[V3d; 3], SphereTriangleHit) -> ControlFlow<()>,
+        mut f: impl FnMut(usize, &[V3d; 3], V3d, f32) -> ControlFlow<()>,
         test: impl Fn(&Packet) -> SphereTest,
     ) -> ControlFlow<()> {
         let c = s.center.to_array().map(Vec4::splat);
@@ -549,19 +594,14 @@ impl Region {
                 todo &= todo - 1;
                 let (index, v) = self.triangle(pi, l);
                 let nh = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
-                let h = if hit & (1 << l) != 0 {
-                    SphereTriangleHit {
-                        normal: nh,
-                        distance: -t.d[l],
-                    }
+                if hit & (1 << l) != 0 {
+                    f(index, &v, nh, t.d[l])?;
                 } else {
                     let nh = (!nh.x.is_nan()).then_some(nh);
-                    match sphere_triangle_with_normal(s, &v, nh) {
-                        Some(h) => h,
-                        None => continue,
+                    if let Some(h) = sphere_triangle_with_normal(s, &v, nh) {
+                        f(index, &v, h.normal, reported_distance(s, h.distance))?;
                     }
-                };
-                f(index, &v, h)?;
+                }
             }
             ControlFlow::Continue(())
         })
@@ -721,19 +761,26 @@ mod tests {
         let (verts, tris) = hostile_grid();
         let tree = build(&verts, &tris).unwrap();
         let region = Accel::build(&tree, &verts, &tris).unwrap().region().clone();
-        let bits =
-            |h: &SphereTriangleHit| (h.normal.to_array().map(f32::to_bits), h.distance.to_bits());
+        let bits = |n: V3d, d: f32| (n.to_array().map(f32::to_bits), d.to_bits());
         let mut total = 0;
         for s in &spheres() {
             let cube = cube(s);
+            // What the plain query reports: the hit's normal and distance / r (§3.2).
             let want = plain(&tree, &verts, &tris, &cube, |v| {
-                sphere_triangle(s, v[0], v[1], v[2]).map(|h| bits(&h))
+                sphere_triangle(s, v[0], v[1], v[2]).map(|h| {
+                    let d = if s.radius > 0.0 {
+                        h.distance / s.radius
+                    } else {
+                        0.0
+                    };
+                    bits(h.normal, d)
+                })
             });
             for use_avx in [false, true] {
                 let mut got = Vec::new();
-                let _ = region.for_sphere_lanes(s, &cube, use_avx, |i, v, h| {
+                let _ = region.for_sphere_lanes(s, &cube, use_avx, |i, v, n, d| {
                     assert_eq!(v, &tris[i].map(|k| verts[usize::from(k)]));
-                    got.push((i, bits(&h)));
+                    got.push((i, bits(n, d)));
                     ControlFlow::Continue(())
                 });
                 assert_eq!(got, want, "sphere {s:?}, AVX {use_avx}");
@@ -755,11 +802,7 @@ mod tests {
         let region = Accel::build(&tree, &verts, &tris).unwrap().region().clone();
         let mut reached = 0;
         for s in &spheres() {
-            let q = SphereLanes {
-                c: s.center.to_array(),
-                r: s.radius,
-                r2: s.radius * s.radius,
-            };
+            let q = SphereLanes::new(s);
             for (pi, p) in region.packets.iter().enumerate() {
                 let a = sphere_lanes_sse(p, &q);
                 #[allow(unsafe_code)]
@@ -825,7 +868,7 @@ mod tests {
             radius: 40.0,
         };
         let mut calls = 0;
-        let flow = region.for_sphere(&s, &cube(&s), |_, _, _| {
+        let flow = region.for_sphere(&s, &cube(&s), |_, _, _, _| {
             calls += 1;
             if calls == 7 {
                 ControlFlow::Break(())
