@@ -32,24 +32,27 @@ pub enum NodeRef {
     Sector(SectorId),
 }
 
-/// The walk's stack: 64 entries in place, more on the heap (the newest entries).
-struct WalkStack {
-    fixed: [NodeRef; 64],
+/// A walk's stack: `N` entries in place, more on the heap (the newest entries), so that the
+/// walks of ordinary trees allocate nothing.
+#[derive(Debug, Clone)]
+struct WalkStack<T: Copy, const N: usize> {
+    fixed: [T; N],
     len: usize,
-    spill: Vec<NodeRef>,
+    spill: Vec<T>,
 }
 
-impl WalkStack {
-    fn new(root: NodeRef) -> WalkStack {
+impl<T: Copy, const N: usize> WalkStack<T, N> {
+    /// A stack holding `first` (or nothing).
+    fn new(first: Option<T>, fill: T) -> Self {
         WalkStack {
-            fixed: [root; 64],
-            len: 1,
+            fixed: [first.unwrap_or(fill); N],
+            len: usize::from(first.is_some()),
             spill: Vec::new(),
         }
     }
 
-    fn push(&mut self, n: NodeRef) {
-        if self.len < self.fixed.len() {
+    fn push(&mut self, n: T) {
+        if self.len < N {
             self.fixed[self.len] = n;
             self.len += 1;
         } else {
@@ -57,7 +60,7 @@ impl WalkStack {
         }
     }
 
-    fn pop(&mut self) -> Option<NodeRef> {
+    fn pop(&mut self) -> Option<T> {
         // The spill is only used while the fixed part is full: it holds the newest.
         if let Some(n) = self.spill.pop() {
             return Some(n);
@@ -101,6 +104,9 @@ pub struct LineSector {
 pub struct WorldWalk<'w> {
     sectors: Vec<&'w WorldSector>,
     planes: Vec<WalkPlane>,
+    /// Per plane: the ids of the sectors below it, `first..end` (pre-order ids of a subtree
+    /// are consecutive).
+    plane_ranges: Vec<(u32, u32)>,
     cells: Vec<BBox>,
     strict_cells: Vec<BBox>,
     root: NodeRef,
@@ -188,6 +194,7 @@ impl<'w> WorldWalk<'w> {
         let mut walk = WorldWalk {
             sectors: Vec::new(),
             planes: Vec::new(),
+            plane_ranges: Vec::new(),
             cells: Vec::new(),
             strict_cells: Vec::new(),
             root: NodeRef::Sector(SectorId(0)),
@@ -235,6 +242,17 @@ impl<'w> WorldWalk<'w> {
                 Slot::Left(i) => walk.planes[i].left = r,
                 Slot::Right(i) => walk.planes[i].right = r,
             }
+        }
+        // Planes are numbered in pre-order too, so a plane's children come after it.
+        walk.plane_ranges = vec![(0, 0); walk.planes.len()];
+        for i in (0..walk.planes.len()).rev() {
+            let range = |n: NodeRef, r: &[(u32, u32)]| match n {
+                NodeRef::Sector(s) => (s.0, s.0 + 1),
+                NodeRef::Plane(j) => r[j as usize],
+            };
+            let (lo, _) = range(walk.planes[i].left, &walk.plane_ranges);
+            let (_, hi) = range(walk.planes[i].right, &walk.plane_ranges);
+            walk.plane_ranges[i] = (lo, hi);
         }
         walk
     }
@@ -340,7 +358,7 @@ impl<'w> WorldWalk<'w> {
         R: Fn(&WalkPlane) -> bool,
         F: FnMut(SectorId) -> ControlFlow<()>,
     {
-        let mut stack = WalkStack::new(self.root);
+        let mut stack = WalkStack::<NodeRef, 64>::new(Some(self.root), self.root);
         while let Some(n) = stack.pop() {
             match n {
                 NodeRef::Sector(s) => f(s)?,
@@ -435,10 +453,9 @@ impl<'w> WorldWalk<'w> {
         pad: f32,
     ) -> SectorLineIt<'_, 'w> {
         let delta = end - start;
-        let mut stack = Vec::new();
-        if let Some((t0, t1)) = clip_line_to_bbox(start, delta, &self.bbox, pad, t_min, t_max) {
-            stack.push((self.root, t0, t1));
-        }
+        let first = clip_line_to_bbox(start, delta, &self.bbox, pad, t_min, t_max)
+            .map(|(t0, t1)| (self.root, t0, t1));
+        let stack = WalkStack::new(first, (self.root, 0.0, 0.0));
         SectorLineIt {
             walk: self,
             start,
@@ -446,7 +463,28 @@ impl<'w> WorldWalk<'w> {
             pad,
             far: t_max,
             stack,
+            only: None,
         }
+    }
+
+    /// [`Self::sectors_along_line_padded`] restricted to the sectors `only` (sorted by id):
+    /// those of them the full walk meets, in its order and with its parameters, without
+    /// descending into subtrees that hold none of them.
+    pub fn sectors_along_line_padded_among<'a>(
+        &'a self,
+        start: V3d,
+        end: V3d,
+        t_min: f32,
+        t_max: f32,
+        pad: f32,
+        only: &'a [SectorId],
+    ) -> SectorLineIt<'a, 'w> {
+        let mut it = self.sectors_along_line_padded(start, end, t_min, t_max, pad);
+        it.only = Some(only);
+        if !it.wanted(self.root) {
+            it.stack = WalkStack::new(None, (self.root, 0.0, 0.0));
+        }
+        it
     }
 
     /// [`Self::sectors_along_line`] sorted by `(t_enter, SectorId)`.
@@ -469,10 +507,26 @@ pub struct SectorLineIt<'a, 'w> {
     delta: V3d,
     pad: f32,
     far: f32,
-    stack: Vec<(NodeRef, f32, f32)>,
+    stack: WalkStack<(NodeRef, f32, f32), 24>,
+    /// Only subtrees holding one of these sectors (sorted), when set.
+    only: Option<&'a [SectorId]>,
 }
 
 impl SectorLineIt<'_, '_> {
+    /// Whether the walk goes into `n`: always, or when `n` holds a sector of `only`.
+    #[inline]
+    fn wanted(&self, n: NodeRef) -> bool {
+        let Some(only) = self.only else {
+            return true;
+        };
+        let (lo, hi) = match n {
+            NodeRef::Sector(s) => (s.0, s.0 + 1),
+            NodeRef::Plane(i) => self.walk.plane_ranges[i as usize],
+        };
+        let k = only.partition_point(|s| s.0 < lo);
+        k < only.len() && only[k].0 < hi
+    }
+
     /// `RpSectorLineItSetFarClip`: lowers the far end of the line for the pending nodes.
     pub fn set_far_clip(&mut self, t: f32) {
         self.far = self.far.min(t);
@@ -508,10 +562,14 @@ impl Iterator for SectorLineIt<'_, '_> {
                         ((pl.right, right), (pl.left, left))
                     };
                     if let Some((a, b)) = far.1 {
-                        self.stack.push((far.0, a, b));
+                        if self.wanted(far.0) {
+                            self.stack.push((far.0, a, b));
+                        }
                     }
                     if let Some((a, b)) = near.1 {
-                        self.stack.push((near.0, a, b));
+                        if self.wanted(near.0) {
+                            self.stack.push((near.0, a, b));
+                        }
                     }
                 }
             }

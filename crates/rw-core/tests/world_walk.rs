@@ -453,9 +453,10 @@ fn walk_queries_with_nan_and_infinity_do_not_panic() {
 fn deep_trees_walk_in_pre_order() {
     let s = || Sector::Atomic(Box::new(empty_sector(V3d::ZERO, V3d::ZERO)));
     // Left children are planes (pushed last, walked first): the stack grows one a level.
+    // Sector k + 1 is the slab just right of plane k (x = −5 + 0.05 k).
     let mut root = s();
     for k in 0..300 {
-        let x = 10.0 - k as f32 * 0.05;
+        let x = -5.0 + k as f32 * 0.05;
         root = plane(0, x, x, x, root, s());
     }
     let mut w = World::new(BBox {
@@ -485,4 +486,55 @@ fn deep_trees_walk_in_pre_order() {
     });
     assert!(flow.is_break());
     assert_eq!(seen, (0..250).collect::<Vec<u32>>());
+    // R-WI-W-6 along x both ways (the line walk's stack grows a level at a time too).
+    let mut longest = 0;
+    for (s, e) in [
+        (V3d::new(-12.0, 0.5, 0.5), V3d::new(12.0, 0.5, 0.5)),
+        (V3d::new(12.0, -0.5, 0.5), V3d::new(-12.0, 0.5, -0.5)),
+        (V3d::new(-5.01, 0.0, 0.0), V3d::new(9.0, 1.0, 0.0)),
+    ] {
+        assert_eq!(check_line(&walk, s, e, "deep"), 0);
+        longest = longest.max(walk.sectors_along_line(s, e).count());
+    }
+    assert!(longest > 200, "{longest} sectors on the longest line");
+}
+
+/// `sectors_along_line_padded_among`: exactly the full walk's sectors that are in the set, in
+/// the full walk's order with its parameters, on the hand-built and every corpus world.
+#[test]
+fn line_walk_among_a_set_is_the_full_walk_filtered() {
+    let mut worlds = vec![("four".to_string(), four_sector_world())];
+    for (n, f) in corpus_worlds() {
+        worlds.push((n, f.world().unwrap().clone()));
+    }
+    let mut checked = 0;
+    for (name, w) in &worlds {
+        let walk = WorldWalk::new(w);
+        let n = walk.sectors().len() as u32;
+        let mut rng = Rng(77);
+        for k in 0..2_000 {
+            let s = rng.in_box(&walk.bbox(), 0.2);
+            let e = rng.in_box(&walk.bbox(), 0.2);
+            let pad = if k % 2 == 0 { 0.0 } else { 0.01 };
+            let full: Vec<_> = walk
+                .sectors_along_line_padded(s, e, 0.0, 1.0, pad)
+                .collect();
+            // A random subset, sometimes with sectors the line misses.
+            let set: Vec<SectorId> = (0..n)
+                .filter(|_| rng.next() % 3 == 0)
+                .map(SectorId)
+                .collect();
+            let want: Vec<_> = full
+                .iter()
+                .filter(|x| set.binary_search(&x.sector).is_ok())
+                .copied()
+                .collect();
+            let got: Vec<_> = walk
+                .sectors_along_line_padded_among(s, e, 0.0, 1.0, pad, &set)
+                .collect();
+            assert_eq!(got, want, "{name}: {s} → {e}, set {set:?}");
+            checked += got.len();
+        }
+    }
+    assert!(checked > 1000, "{checked} sectors checked");
 }

@@ -122,6 +122,38 @@ fn unit_normal(v: &[V3d; 3]) -> V3d {
     (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
 }
 
+/// The buffers of a line query on the world-wide structure, kept between the queries of a
+/// thread (see [`LineScratch::take`]).
+#[derive(Default)]
+struct LineScratch {
+    /// (slot, distance) as found.
+    found: Vec<(u32, f32)>,
+    /// (sector, slot in the sector's Accel, distance), grouped by sector.
+    hits: Vec<(u32, u32, f32)>,
+    /// (sector, first, end) of each group in `hits`.
+    groups: Vec<(u32, usize, usize)>,
+    /// One sector's hits with their order key.
+    keyed: Vec<(u64, u32, f32)>,
+    /// The sectors with hits.
+    sectors: Vec<SectorId>,
+}
+
+thread_local! {
+    static LINE_SCRATCH: std::cell::Cell<Option<Box<LineScratch>>> = const { std::cell::Cell::new(None) };
+}
+
+impl LineScratch {
+    /// The thread's buffers, taken for one query (a query started from inside a callback
+    /// gets fresh ones) and given back by [`LineScratch::give_back`].
+    fn take() -> Box<LineScratch> {
+        LINE_SCRATCH.with(|c| c.take()).unwrap_or_default()
+    }
+
+    fn give_back(self: Box<LineScratch>) {
+        LINE_SCRATCH.with(|c| c.set(Some(self)));
+    }
+}
+
 /// A sphere–triangle hit as reported: the normal and `distance / r` (§3.2; 0 for r = 0).
 #[inline]
 fn sphere_result(s: &Sphere, h: Option<SphereTriangleHit>) -> Option<(V3d, f32)> {
@@ -573,21 +605,40 @@ impl<'w> CollisionWorld<'w> {
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {
-        let mut found = Vec::new();
-        wa.line_all(ray, T_MIN, T_MAX, &mut found);
+        let mut scratch = LineScratch::take();
+        self.global_line_all_with(wa, ray, start, delta, &mut scratch, cb);
+        scratch.give_back();
+    }
+
+    fn global_line_all_with<F>(
+        &self,
+        wa: &WorldAccel,
+        ray: &Ray4,
+        start: V3d,
+        delta: V3d,
+        scratch: &mut LineScratch,
+        cb: &mut F,
+    ) where
+        F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
+    {
+        let LineScratch {
+            found,
+            hits,
+            groups,
+            keyed,
+            sectors,
+        } = scratch;
+        wa.line_all(ray, T_MIN, T_MAX, found);
         if found.is_empty() {
             return;
         }
-        // (sector, slot in the sector's Accel, distance), grouped by sector.
-        let mut hits: Vec<(u32, u32, f32)> = found
-            .iter()
-            .map(|&(slot, d)| {
-                let (si, local) = wa.owner(slot);
-                (si, local, d)
-            })
-            .collect();
+        hits.clear();
+        hits.extend(found.iter().map(|&(slot, d)| {
+            let (si, local) = wa.owner(slot);
+            (si, local, d)
+        }));
         hits.sort_unstable_by_key(|h| (h.0, h.1));
-        let mut groups: Vec<(u32, usize, usize)> = Vec::new();
+        groups.clear();
         for (i, h) in hits.iter().enumerate() {
             match groups.last_mut() {
                 Some(g) if g.0 == h.0 => g.2 = i + 1,
@@ -595,19 +646,20 @@ impl<'w> CollisionWorld<'w> {
             }
         }
         let pad = line_pad(start, delta, &self.walk.bbox());
-        let mut left = groups.len();
-        let mut keyed: Vec<(u64, u32, f32)> = Vec::new();
-        for ls in self
-            .walk
-            .sectors_along_line_padded(start, start + delta, T_MIN, T_MAX, pad)
-        {
-            if left == 0 {
-                break;
-            }
+        // The sector walk's order, walking only towards the sectors with hits.
+        sectors.clear();
+        sectors.extend(groups.iter().map(|g| SectorId(g.0)));
+        for ls in self.walk.sectors_along_line_padded_among(
+            start,
+            start + delta,
+            T_MIN,
+            T_MAX,
+            pad,
+            sectors,
+        ) {
             let Ok(g) = groups.binary_search_by_key(&ls.sector.0, |g| g.0) else {
                 continue;
             };
-            left -= 1;
             let (si, a, b) = groups[g];
             let Some((tree, bounds, acc)) = self.sectors[si as usize].accelerated() else {
                 continue;
@@ -628,7 +680,7 @@ impl<'w> CollisionWorld<'w> {
             } else {
                 keyed.push((0, hits[a].1, hits[a].2));
             }
-            for &(_, local, d) in &keyed {
+            for &(_, local, d) in keyed.iter() {
                 let (index, v) = acc.triangle(local);
                 let ct = CollisionTriangle {
                     normal: unit_normal(&v),

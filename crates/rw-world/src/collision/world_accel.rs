@@ -31,6 +31,8 @@ struct QNode {
     child: [u32; 4],
     count: [u8; 4],
     n: u8,
+    /// Bit `i` set when lane `i` is a leaf.
+    leaves: u8,
 }
 
 impl QNode {
@@ -40,6 +42,7 @@ impl QNode {
         child: [0; 4],
         count: [0; 4],
         n: 0,
+        leaves: 0,
     };
 
     /// Bit `i` set for each used lane.
@@ -212,6 +215,7 @@ fn collapse(
             let k = packets.len() as u32;
             q.child[i] = k;
             q.count[i] = cn.count() as u8;
+            q.leaves |= 1 << i;
             let mut pk = Packet::new(edges, cn.first(), cn.count());
             pk.first = 4 * k;
             packets.push(pk);
@@ -230,15 +234,35 @@ fn collapse(
     me as u32
 }
 
+/// Nodes on the longest root-to-leaf path of the collapsed tree (root at 0, children after
+/// their parent).
+fn tree_depth(nodes: &[QNode]) -> usize {
+    let mut depth = vec![1usize; nodes.len()];
+    let mut max = 0;
+    for (i, q) in nodes.iter().enumerate() {
+        max = max.max(depth[i]);
+        for l in 0..usize::from(q.n) {
+            if q.count[l] == 0 {
+                let c = q.child[l] as usize;
+                depth[c] = depth[c].max(depth[i] + 1);
+            }
+        }
+    }
+    max
+}
+
 /// Most triangles in one leaf: one [`Packet`].
 const LEAF_MAX: usize = 4;
 
-/// Marks a first-hit stack entry as a leaf ([`Packet`] index) rather than a node.
-const LEAF_BIT: u32 = 1 << 31;
-
-/// Traversal stack depth: three pending siblings per level of a tree no deeper than the
-/// binary build's bound (see `accel::build_node`).
-const STACK: usize = 256;
+/// Traversal stack depths: three pending siblings per level, plus one. [`SHALLOW`] serves
+/// trees up to [`SHALLOW_DEPTH`] nodes deep (every real world seen); [`DEEP`] any tree the
+/// build makes: a node spans at least one level of the binary build, whose paths are at
+/// most `SAH_DEPTH + 22 = 62` long for the 2^24 triangles the structure takes
+/// (`accel::build_node`). The stacks live on the thread's stack, zeroed per query, so the
+/// common case keeps them small.
+const SHALLOW: usize = 3 * SHALLOW_DEPTH + 1;
+const SHALLOW_DEPTH: usize = 32;
+const DEEP: usize = 3 * 62 + 1;
 
 /// The world-wide structure (see the module documentation).
 #[derive(Debug, Clone)]
@@ -252,6 +276,8 @@ pub(crate) struct WorldAccel {
     verts: Vec<[V3d; 3]>,
     /// Per sector: its collision tree's box (empty box for sectors without).
     tree_box: Vec<BBox>,
+    /// Nodes on the longest path from the root.
+    depth: usize,
 }
 
 /// The owner of a slot.
@@ -301,6 +327,7 @@ impl WorldAccel {
         // Per final slot: the leaf-order slot it holds (u32::MAX: padding).
         let mut src = Vec::with_capacity(2 * bin.len());
         collapse(&bin, 0, &edges, &mut nodes, &mut packets, &mut src);
+        let depth = tree_depth(&nodes);
         // Final slot -> original slot (padding: any, never reached).
         let orig = |f: u32| order[if f == u32::MAX { 0 } else { f as usize }] as usize;
         Some(WorldAccel {
@@ -320,6 +347,7 @@ impl WorldAccel {
                     )
                 })
                 .collect(),
+            depth,
         })
     }
 
@@ -347,8 +375,24 @@ impl WorldAccel {
     /// of one of them and whether another triangle has the same distance. Lowers `*far` to
     /// the nearest distance. `[t0, *far]` bounds the slab tests.
     pub(crate) fn line_nearest(&self, ray: &Ray4, t0: f32, far: &mut f32) -> Option<(u32, bool)> {
+        if self.depth <= SHALLOW_DEPTH {
+            self.line_nearest_with::<SHALLOW>(ray, t0, far)
+        } else {
+            self.line_nearest_with::<DEEP>(ray, t0, far)
+        }
+    }
+
+    #[inline(always)]
+    fn line_nearest_with<const STACK: usize>(
+        &self,
+        ray: &Ray4,
+        t0: f32,
+        far: &mut f32,
+    ) -> Option<(u32, bool)> {
         let mut best: Option<u32> = None;
         let mut tie = false;
+        // Nodes with their entry parameter; a node's packets are tested when it is reached
+        // (cheaper than queueing them, and each lowers the far clip for what follows).
         let mut stack = [(0u32, 0f32); STACK];
         stack[0] = (0, t0);
         let mut sp = 1usize;
@@ -358,9 +402,17 @@ impl WorldAccel {
             if te > *far {
                 continue;
             }
-            if ni & LEAF_BIT != 0 {
-                let p = &self.packets[(ni & !LEAF_BIT) as usize];
+            let q = &self.nodes[ni as usize];
+            let (mask, e) = ray.slab(q, t0, *far);
+            // Indexed as an array: a Vec4 indexed by a variable lane is a jump table.
+            let e = e.to_array();
+            let mut leaves = mask & u32::from(q.leaves);
+            while leaves != 0 {
+                let i = leaves.trailing_zeros() as usize;
+                leaves &= leaves - 1;
+                let p = &self.packets[q.child[i] as usize];
                 let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                let d4 = d4.to_array();
                 // In slot order, as one test after the other.
                 while hit != 0 {
                     let j = hit.trailing_zeros() as usize;
@@ -373,29 +425,25 @@ impl WorldAccel {
                     best = Some(p.first + j as u32);
                     *far = d;
                 }
-                continue;
             }
-            let q = &self.nodes[ni as usize];
-            let (mut mask, e) = ray.slab(q, t0, *far);
-            // Hit lanes (nodes and leaves), nearest entry last (popped first).
+            // Inner children, nearest entry last (popped first).
+            let mut inner = mask & !u32::from(q.leaves);
             let mut kids = [(0u32, 0f32); 4];
             let mut k = 0;
-            while mask != 0 {
-                let i = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let c = if q.count[i] > 0 {
-                    q.child[i] | LEAF_BIT
-                } else {
-                    q.child[i]
-                };
-                // Insertion by entry, descending.
+            while inner != 0 {
+                let i = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
                 let t = e[i];
+                if t > *far {
+                    continue;
+                }
+                // Insertion by entry, descending.
                 let mut j = k;
                 while j > 0 && kids[j - 1].1 < t {
                     kids[j] = kids[j - 1];
                     j -= 1;
                 }
-                kids[j] = (c, t);
+                kids[j] = (q.child[i], t);
                 k += 1;
             }
             for &c in &kids[..k] {
@@ -411,28 +459,47 @@ impl WorldAccel {
     /// Every line hit (slot, distance) within the slab range `[t0, t1]`, into `out`
     /// (unordered).
     pub(crate) fn line_all(&self, ray: &Ray4, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
+        if self.depth <= SHALLOW_DEPTH {
+            self.line_all_with::<SHALLOW>(ray, t0, t1, out)
+        } else {
+            self.line_all_with::<DEEP>(ray, t0, t1, out)
+        }
+    }
+
+    #[inline(always)]
+    fn line_all_with<const STACK: usize>(
+        &self,
+        ray: &Ray4,
+        t0: f32,
+        t1: f32,
+        out: &mut Vec<(u32, f32)>,
+    ) {
         out.clear();
         let mut stack = [0u32; STACK];
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
             let q = &self.nodes[stack[sp] as usize];
-            let (mut mask, _) = ray.slab(q, t0, t1);
-            while mask != 0 {
-                let i = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                if q.count[i] > 0 {
-                    let p = &self.packets[q.child[i] as usize];
-                    let (mut hit, d4) = p.line_test(ray.start, ray.delta);
-                    while hit != 0 {
-                        let j = hit.trailing_zeros() as usize;
-                        hit &= hit - 1;
-                        out.push((p.first + j as u32, d4[j]));
-                    }
-                } else if sp < STACK {
-                    stack[sp] = q.child[i];
-                    sp += 1;
+            let (mask, _) = ray.slab(q, t0, t1);
+            let mut leaves = mask & u32::from(q.leaves);
+            while leaves != 0 {
+                let i = leaves.trailing_zeros() as usize;
+                leaves &= leaves - 1;
+                let p = &self.packets[q.child[i] as usize];
+                let (mut hit, d4) = p.line_test(ray.start, ray.delta);
+                let d4 = d4.to_array();
+                while hit != 0 {
+                    let j = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    out.push((p.first + j as u32, d4[j]));
                 }
+            }
+            let mut inner = mask & !u32::from(q.leaves);
+            while inner != 0 && sp < STACK {
+                let i = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
+                stack[sp] = q.child[i];
+                sp += 1;
             }
         }
     }
@@ -539,5 +606,57 @@ mod tests {
             hits > 300 && edge_hits > 100 && total > 40_000,
             "{hits} {edge_hits} {total}"
         );
+    }
+
+    /// Both stack sizes walk the same tree to the same answers (the deep one serves trees
+    /// past [`SHALLOW_DEPTH`], which real worlds do not reach), equal to brute force.
+    #[test]
+    fn both_stacks_find_every_hit() {
+        use crate::collision::tree::build;
+        use crate::intersection::line_triangle;
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for k in 0..3000u16 {
+            // Triangles spaced ever wider along x (an unbalanced tree), facing +z.
+            let x = 1.003f32.powi(i32::from(k)) - 1.0;
+            let w = 0.001 + x * 0.002;
+            let b = verts.len() as u16;
+            verts.extend([
+                V3d::new(x - w, -1.0, f32::from(k % 7) * 0.1),
+                V3d::new(x + w, -1.0, 0.0),
+                V3d::new(x, 1.0, 0.0),
+            ]);
+            tris.push([b, b + 1, b + 2]);
+        }
+        let tree = build(&verts, &tris).unwrap();
+        let acc = Accel::build(&tree, &verts, &tris).unwrap();
+        let wa = WorldAccel::build(&[Some((&acc, tree.bbox))]).unwrap();
+        assert!(wa.depth >= 8, "depth {}", wa.depth);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let mut total = 0;
+        for k in (0..3000).step_by(5) {
+            let x = 1.003f32.powi(k) - 1.0;
+            let (start, delta) = (V3d::new(x, 0.0, 5.0), V3d::new(0.0, 0.01, -10.0));
+            let ray = Ray4::new(start, delta, 1e-3);
+            let want: Vec<u32> = (0..tris.len() as u32)
+                .filter(|&i| {
+                    let t = tris[i as usize].map(|j| verts[usize::from(j)]);
+                    line_triangle(start, delta, t[0], t[1], t[2]).is_some()
+                })
+                .collect();
+            wa.line_all_with::<SHALLOW>(&ray, -1e-5, 1.0 + 1e-5, &mut a);
+            wa.line_all_with::<DEEP>(&ray, -1e-5, 1.0 + 1e-5, &mut b);
+            assert_eq!(a, b, "ray at x = {x}");
+            let mut got: Vec<u32> = a.iter().map(|h| wa.info[h.0 as usize].index).collect();
+            got.sort_unstable();
+            assert_eq!(got, want, "ray at x = {x}");
+            let (mut fa, mut fb) = (1.0 + 1e-5, 1.0 + 1e-5);
+            let na = wa.line_nearest_with::<SHALLOW>(&ray, -1e-5, &mut fa);
+            let nb = wa.line_nearest_with::<DEEP>(&ray, -1e-5, &mut fb);
+            assert_eq!((na, fa.to_bits()), (nb, fb.to_bits()), "ray at x = {x}");
+            assert_eq!(na.is_some(), !want.is_empty(), "ray at x = {x}");
+            total += want.len();
+        }
+        assert!(total >= 300, "{total} hits");
     }
 }

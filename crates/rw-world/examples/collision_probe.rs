@@ -1,0 +1,98 @@
+//! Timing and callgrind probe for collision queries on the `collision` bench's scene (its
+//! height field and boxes, `benches/scene/mod.rs`): 1,000 queries through
+//! `CollisionWorld::for_all_intersections` / `first_hit`; prints the number of triangles
+//! reported and the best time of 20 runs.
+//!
+//! * `PROBE_QUERY` = `sphere` (default), `camera-first`, `camera-all`, `random-first` or
+//!   `random-all`: the bench's spheres, camera pixel rays or random segments;
+//! * `PROBE_N` = the grid size (default 300: 192,000 triangles; 708 is the bench's full
+//!   world, 1,014,528 triangles, at the same density);
+//! * `PROBE_COLD=1` writes 128 MiB before each timed run, so that it starts from memory.
+//!
+//! ```sh
+//! cargo build --release -p rw-world --example collision_probe
+//! PROBE_N=708 PROBE_QUERY=camera-first target/release/examples/collision_probe
+//! valgrind --tool=callgrind --toggle-collect='collision_probe::run' \
+//!   target/release/examples/collision_probe
+//! ```
+use rw_core::world_walk::SectorId;
+use rw_world::collision::{self, CollisionTriangle, CollisionWorld, Intersection, Line};
+use rw_world::simple_bsp::build_world;
+use std::ops::ControlFlow;
+#[path = "../benches/scene/mod.rs"]
+mod scene;
+
+/// The queries of one run.
+enum Queries {
+    Spheres(Vec<rw_core::types::Sphere>),
+    First(Vec<Line>),
+    All(Vec<Line>),
+}
+
+#[inline(never)]
+fn run(cw: &CollisionWorld<'_>, q: &Queries) -> u32 {
+    let mut n = 0u32;
+    let mut count = |_: SectorId, _: &CollisionTriangle, _: f32| {
+        n += 1;
+        ControlFlow::Continue(())
+    };
+    match q {
+        Queries::Spheres(v) => {
+            for s in v {
+                cw.for_all_intersections(&Intersection::Sphere(*s), &mut count)
+                    .unwrap();
+            }
+        }
+        Queries::All(v) => {
+            for l in v {
+                cw.for_all_intersections(&Intersection::Line(*l), &mut count)
+                    .unwrap();
+            }
+        }
+        Queries::First(v) => {
+            for l in v {
+                n += u32::from(cw.first_hit(l).unwrap().is_some());
+            }
+        }
+    }
+    n
+}
+
+fn main() {
+    let var = |k: &str| std::env::var(k).ok();
+    let n: usize = var("PROBE_N").and_then(|v| v.parse().ok()).unwrap_or(300);
+    let size = 1000.0 * n as f32 / 708.0;
+    let tris = scene::scene_sized(n, size);
+    let mut world = build_world(&tris, 8192, None);
+    collision::world_build_data(&mut world).unwrap();
+    let cw = CollisionWorld::new(&world);
+    cw.prepare();
+    let kind = var("PROBE_QUERY").unwrap_or_else(|| "sphere".into());
+    let random = || scene::random_rays(&world.bounding_box(), 1000);
+    let q = match kind.as_str() {
+        "sphere" => Queries::Spheres(scene::spheres_in(1000, size)),
+        "camera-first" => Queries::First(scene::camera_rays()),
+        "camera-all" => Queries::All(scene::camera_rays()),
+        "random-first" => Queries::First(random()),
+        "random-all" => Queries::All(random()),
+        other => panic!(
+            "PROBE_QUERY {other}: sphere, camera-first, camera-all, random-first or random-all"
+        ),
+    };
+    let a = run(&cw, &q);
+    // Best of 20 timings (not for callgrind, which counts every run's instructions the
+    // same way every time).
+    let cold = var("PROBE_COLD").is_some();
+    let mut flush = vec![0u8; if cold { 128 << 20 } else { 0 }];
+    let best = (0..20)
+        .map(|i| {
+            flush.iter_mut().for_each(|b| *b = i as u8);
+            std::hint::black_box(&flush);
+            let t = std::time::Instant::now();
+            std::hint::black_box(run(&cw, &q));
+            t.elapsed()
+        })
+        .min()
+        .unwrap_or_default();
+    println!("{kind}: {a} reported; best of 20: {best:.2?} per 1,000 queries");
+}
