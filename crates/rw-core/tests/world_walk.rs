@@ -521,7 +521,7 @@ fn line_walk_among_a_set_is_the_full_walk_filtered() {
                 .collect();
             // A random subset, sometimes with sectors the line misses.
             let set: Vec<SectorId> = (0..n)
-                .filter(|_| rng.next() % 3 == 0)
+                .filter(|_| rng.next().is_multiple_of(3))
                 .map(SectorId)
                 .collect();
             let want: Vec<_> = full
