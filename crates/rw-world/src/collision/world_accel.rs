@@ -234,34 +234,16 @@ fn collapse(
     me as u32
 }
 
-/// Nodes on the longest root-to-leaf path of the collapsed tree (root at 0, children after
-/// their parent).
-fn tree_depth(nodes: &[QNode]) -> usize {
-    let mut depth = vec![1usize; nodes.len()];
-    let mut max = 0;
-    for (i, q) in nodes.iter().enumerate() {
-        max = max.max(depth[i]);
-        for l in 0..usize::from(q.n) {
-            if q.count[l] == 0 {
-                let c = q.child[l] as usize;
-                depth[c] = depth[c].max(depth[i] + 1);
-            }
-        }
-    }
-    max
-}
-
 /// Most triangles in one leaf: one [`Packet`].
 const LEAF_MAX: usize = 4;
 
-/// Traversal stack depths: three pending siblings per level, plus one. [`SHALLOW`] serves
-/// trees up to [`SHALLOW_DEPTH`] nodes deep (every real world seen); [`DEEP`] any tree the
-/// build makes: a node spans at least one level of the binary build, whose paths are at
-/// most `SAH_DEPTH + 22 = 62` long for the 2^24 triangles the structure takes
-/// (`accel::build_node`). The stacks live on the thread's stack, zeroed per query, so the
-/// common case keeps them small.
-const SHALLOW: usize = 3 * SHALLOW_DEPTH + 1;
-const SHALLOW_DEPTH: usize = 32;
+/// Traversal stack depths. A walk first runs with [`FAST`] entries on the thread's stack
+/// (zeroed per query, so kept small: enough for every real world seen) and, should that
+/// overflow, again with [`DEEP`]: three pending siblings per level, plus one, of any tree
+/// the build makes (a node spans at least one level of the binary build, whose paths are at
+/// most `SAH_DEPTH + 22 = 62` long for the 2^24 triangles the structure takes,
+/// `accel::build_node`).
+const FAST: usize = 32;
 const DEEP: usize = 3 * 62 + 1;
 
 /// The world-wide structure (see the module documentation).
@@ -276,8 +258,6 @@ pub(crate) struct WorldAccel {
     verts: Vec<[V3d; 3]>,
     /// Per sector: its collision tree's box (empty box for sectors without).
     tree_box: Vec<BBox>,
-    /// Nodes on the longest path from the root.
-    depth: usize,
 }
 
 /// The owner of a slot.
@@ -327,7 +307,6 @@ impl WorldAccel {
         // Per final slot: the leaf-order slot it holds (u32::MAX: padding).
         let mut src = Vec::with_capacity(2 * bin.len());
         collapse(&bin, 0, &edges, &mut nodes, &mut packets, &mut src);
-        let depth = tree_depth(&nodes);
         // Final slot -> original slot (padding: any, never reached).
         let orig = |f: u32| order[if f == u32::MAX { 0 } else { f as usize }] as usize;
         Some(WorldAccel {
@@ -347,7 +326,6 @@ impl WorldAccel {
                     )
                 })
                 .collect(),
-            depth,
         })
     }
 
@@ -375,20 +353,23 @@ impl WorldAccel {
     /// of one of them and whether another triangle has the same distance. Lowers `*far` to
     /// the nearest distance. `[t0, *far]` bounds the slab tests.
     pub(crate) fn line_nearest(&self, ray: &Ray4, t0: f32, far: &mut f32) -> Option<(u32, bool)> {
-        if self.depth <= SHALLOW_DEPTH {
-            self.line_nearest_with::<SHALLOW>(ray, t0, far)
-        } else {
-            self.line_nearest_with::<DEEP>(ray, t0, far)
+        let start = *far;
+        if let Some(r) = self.line_nearest_with::<FAST>(ray, t0, far) {
+            return r;
         }
+        *far = start;
+        self.line_nearest_with::<DEEP>(ray, t0, far).flatten()
     }
 
+    /// [`WorldAccel::line_nearest`] with a stack of `STACK` entries; `None` when it
+    /// overflows (`*far` is then unspecified).
     #[inline(always)]
     fn line_nearest_with<const STACK: usize>(
         &self,
         ray: &Ray4,
         t0: f32,
         far: &mut f32,
-    ) -> Option<(u32, bool)> {
+    ) -> Option<Option<(u32, bool)>> {
         let mut best: Option<u32> = None;
         let mut tie = false;
         // Nodes with their entry parameter; a node's packets are tested when it is reached
@@ -446,26 +427,26 @@ impl WorldAccel {
                 kids[j] = (q.child[i], t);
                 k += 1;
             }
+            if sp + k > STACK {
+                return None;
+            }
             for &c in &kids[..k] {
-                if sp < STACK {
-                    stack[sp] = c;
-                    sp += 1;
-                }
+                stack[sp] = c;
+                sp += 1;
             }
         }
-        best.map(|s| (s, tie))
+        Some(best.map(|s| (s, tie)))
     }
 
     /// Every line hit (slot, distance) within the slab range `[t0, t1]`, into `out`
     /// (unordered).
     pub(crate) fn line_all(&self, ray: &Ray4, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
-        if self.depth <= SHALLOW_DEPTH {
-            self.line_all_with::<SHALLOW>(ray, t0, t1, out)
-        } else {
-            self.line_all_with::<DEEP>(ray, t0, t1, out)
+        if !self.line_all_with::<FAST>(ray, t0, t1, out) {
+            self.line_all_with::<DEEP>(ray, t0, t1, out);
         }
     }
 
+    /// [`WorldAccel::line_all`] with a stack of `STACK` entries; `false` when it overflows.
     #[inline(always)]
     fn line_all_with<const STACK: usize>(
         &self,
@@ -473,7 +454,7 @@ impl WorldAccel {
         t0: f32,
         t1: f32,
         out: &mut Vec<(u32, f32)>,
-    ) {
+    ) -> bool {
         out.clear();
         let mut stack = [0u32; STACK];
         let mut sp = 1usize;
@@ -495,13 +476,17 @@ impl WorldAccel {
                 }
             }
             let mut inner = mask & !u32::from(q.leaves);
-            while inner != 0 && sp < STACK {
+            if sp + inner.count_ones() as usize > STACK {
+                return false;
+            }
+            while inner != 0 {
                 let i = inner.trailing_zeros() as usize;
                 inner &= inner - 1;
                 stack[sp] = q.child[i];
                 sp += 1;
             }
         }
+        true
     }
 }
 
@@ -608,8 +593,8 @@ mod tests {
         );
     }
 
-    /// Both stack sizes walk the same tree to the same answers (the deep one serves trees
-    /// past [`SHALLOW_DEPTH`], which real worlds do not reach), equal to brute force.
+    /// Both stack sizes walk the same tree to the same answers, equal to brute force, and a
+    /// stack too small for the walk is reported, not silently cut short.
     #[test]
     fn both_stacks_find_every_hit() {
         use crate::collision::tree::build;
@@ -631,8 +616,8 @@ mod tests {
         let tree = build(&verts, &tris).unwrap();
         let acc = Accel::build(&tree, &verts, &tris).unwrap();
         let wa = WorldAccel::build(&[Some((&acc, tree.bbox))]).unwrap();
-        assert!(wa.depth >= 8, "depth {}", wa.depth);
         let (mut a, mut b) = (Vec::new(), Vec::new());
+        let mut overflowed = false;
         let mut total = 0;
         for k in (0..3000).step_by(5) {
             let x = 1.003f32.powi(k) - 1.0;
@@ -644,19 +629,24 @@ mod tests {
                     line_triangle(start, delta, t[0], t[1], t[2]).is_some()
                 })
                 .collect();
-            wa.line_all_with::<SHALLOW>(&ray, -1e-5, 1.0 + 1e-5, &mut a);
-            wa.line_all_with::<DEEP>(&ray, -1e-5, 1.0 + 1e-5, &mut b);
+            assert!(wa.line_all_with::<FAST>(&ray, -1e-5, 1.0 + 1e-5, &mut a));
+            assert!(wa.line_all_with::<DEEP>(&ray, -1e-5, 1.0 + 1e-5, &mut b));
             assert_eq!(a, b, "ray at x = {x}");
+            overflowed |= !wa.line_all_with::<2>(&ray, -1e-5, 1.0 + 1e-5, &mut b);
             let mut got: Vec<u32> = a.iter().map(|h| wa.info[h.0 as usize].index).collect();
             got.sort_unstable();
             assert_eq!(got, want, "ray at x = {x}");
             let (mut fa, mut fb) = (1.0 + 1e-5, 1.0 + 1e-5);
-            let na = wa.line_nearest_with::<SHALLOW>(&ray, -1e-5, &mut fa);
-            let nb = wa.line_nearest_with::<DEEP>(&ray, -1e-5, &mut fb);
+            let na = wa.line_nearest_with::<FAST>(&ray, -1e-5, &mut fa).unwrap();
+            let nb = wa.line_nearest_with::<DEEP>(&ray, -1e-5, &mut fb).unwrap();
             assert_eq!((na, fa.to_bits()), (nb, fb.to_bits()), "ray at x = {x}");
             assert_eq!(na.is_some(), !want.is_empty(), "ray at x = {x}");
+            // The public walk retries a stack overflow with the deep stack.
+            let mut fc = 1.0 + 1e-5;
+            assert_eq!(wa.line_nearest(&ray, -1e-5, &mut fc), na);
             total += want.len();
         }
         assert!(total >= 300, "{total} hits");
+        assert!(overflowed, "a 2-entry stack never overflowed");
     }
 }
