@@ -46,6 +46,8 @@ struct Node {
     lo: [Vec4; 3],
     hi: [Vec4; 3],
     child: [u32; 4],
+    /// Every child is a packet: the walk takes them in turn without the stack.
+    packets: bool,
 }
 
 /// One triangle as given to [`Region::build`].
@@ -415,6 +417,7 @@ impl Region {
             lo: [Vec4::NAN; 3],
             hi: [Vec4::NAN; 3],
             child: [0; 4],
+            packets: children.iter().all(|c| c.2 & LEAF != 0),
         };
         for (l, &(clo, chi, c)) in children.iter().enumerate() {
             for a in 0..3 {
@@ -480,9 +483,19 @@ impl Region {
         let mut stack = [0u32; 64];
         stack[0] = self.root;
         let mut sp = 1usize;
-        while sp > 0 {
-            sp -= 1;
-            let code = stack[sp];
+        // The packets of the last node whose children are all packets, still to walk.
+        let (mut pending, mut from) = (0u32, &self.nodes[0]);
+        loop {
+            let code = if pending != 0 {
+                let l = pending.trailing_zeros() as usize;
+                pending &= pending - 1;
+                from.child[l]
+            } else if sp > 0 {
+                sp -= 1;
+                stack[sp]
+            } else {
+                break;
+            };
             if code & LEAF != 0 {
                 leaf((code & !LEAF) as usize)?;
                 continue;
@@ -496,6 +509,10 @@ impl Region {
                 continue;
             }
             mask &= keep(&n.lo, &n.hi);
+            if n.packets {
+                (pending, from) = (mask, n);
+                continue;
+            }
             // Right to left, so that the leftmost is walked next.
             while mask != 0 && sp < stack.len() {
                 let l = 31 - mask.leading_zeros();
