@@ -18,7 +18,7 @@ use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 use super::accel::{Accel, Hit, Ray};
 use super::region::reported_distance;
 use super::tree::{CollTree, SplitBounds};
-use super::world_accel::{Ray4, WorldAccel};
+use super::world_accel::{SlabRay, WorldAccel};
 use super::{
     geometry_triangles, sector_triangles, tree_of, CollisionError, CollisionTriangle, Intersection,
     Result,
@@ -543,7 +543,7 @@ impl<'w> CollisionWorld<'w> {
             return false;
         };
         let pad = line_pad(start, delta, &self.walk.bbox());
-        let ray = Ray4::new(start, delta, pad);
+        let ray = SlabRay::new(start, delta, pad);
         if clip {
             self.global_first(wa, &ray, start, delta, cb)
         } else {
@@ -559,7 +559,7 @@ impl<'w> CollisionWorld<'w> {
     fn global_first<F>(
         &self,
         wa: &WorldAccel,
-        ray: &Ray4,
+        ray: &SlabRay,
         start: V3d,
         delta: V3d,
         cb: &mut F,
@@ -601,7 +601,7 @@ impl<'w> CollisionWorld<'w> {
     /// sectors front to back as the padded sector walk visits them (hits in sectors it does
     /// not visit, or whose tree box the line misses, dropped as that path never sees them),
     /// then the sector's [`Accel`] line key.
-    fn global_line_all<F>(&self, wa: &WorldAccel, ray: &Ray4, start: V3d, delta: V3d, cb: &mut F)
+    fn global_line_all<F>(&self, wa: &WorldAccel, ray: &SlabRay, start: V3d, delta: V3d, cb: &mut F)
     where
         F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
     {
@@ -613,7 +613,7 @@ impl<'w> CollisionWorld<'w> {
     fn global_line_all_with<F>(
         &self,
         wa: &WorldAccel,
-        ray: &Ray4,
+        ray: &SlabRay,
         start: V3d,
         delta: V3d,
         scratch: &mut LineScratch,
@@ -1267,7 +1267,7 @@ mod tests {
             assert_eq!(f, key(plain.first_hit(l).unwrap()), "{l:?}");
             if f.is_some() {
                 firsts += 1;
-                let ray = Ray4::new(
+                let ray = SlabRay::new(
                     l.start,
                     l.delta(),
                     line_pad(l.start, l.delta(), &fast.walk.bbox()),

@@ -4,8 +4,9 @@
 //!
 //! One binned-SAH BVH over the triangles of **every** sector with a valid collision tree,
 //! so that a line walks one hierarchy instead of one per sector on its path, collapsed into
-//! 4-wide nodes whose child boxes are stored lane by lane (struct of arrays), so that one
-//! node's four slab tests are a handful of 4-lane operations; first-hit traversal visits
+//! 8-wide nodes whose child boxes are stored lane by lane (struct of arrays), so that one
+//! node's eight slab tests are a handful of 8-lane (AVX) or two 4-lane (SSE2) operations;
+//! first-hit traversal visits
 //! children nearest entry first with a shrinking far clip. Each leaf holds at most four
 //! triangles as a [`Packet`] (`v0`, `v1 − v0`, `v2 − v0` lane by lane, the same values the
 //! per-sector [`Accel`] holds) tested by one four-lane `RtIntersectionLineTriangle`. Per
@@ -21,15 +22,18 @@ use rw_core::types::{BBox, V3d};
 use super::accel::{build_bvh, Accel, Item, WNode};
 use crate::intersection::{RTINTSECEDGEEPS, RTINTSECEPSILON};
 
-/// A 4-wide node: per lane (child) its box, and either a child node (`count == 0`) or a
-/// leaf of `count` triangles, [`Packet`] `child`. Lanes `n..4` are unused.
+/// Children of a node.
+const W: usize = 8;
+
+/// An 8-wide node: per lane (child) its box, and either a child node (`count == 0`) or a
+/// leaf of `count` triangles, [`Packet`] `child`. Lanes `n..8` are unused.
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 struct QNode {
-    lo: [Vec4; 3],
-    hi: [Vec4; 3],
-    child: [u32; 4],
-    count: [u8; 4],
+    lo: [[f32; W]; 3],
+    hi: [[f32; W]; 3],
+    child: [u32; W],
+    count: [u8; W],
     n: u8,
     /// Bit `i` set when lane `i` is a leaf.
     leaves: u8,
@@ -37,10 +41,10 @@ struct QNode {
 
 impl QNode {
     const EMPTY: QNode = QNode {
-        lo: [Vec4::ZERO; 3],
-        hi: [Vec4::ZERO; 3],
-        child: [0; 4],
-        count: [0; 4],
+        lo: [[0.0; W]; 3],
+        hi: [[0.0; W]; 3],
+        child: [0; W],
+        count: [0; W],
         n: 0,
         leaves: 0,
     };
@@ -52,29 +56,32 @@ impl QNode {
     }
 }
 
-/// A line prepared for 4-lane slab tests: `start + t·delta`, boxes grown by `pad`.
+/// A line prepared for the nodes' slab tests: `start + t·delta`, boxes grown by `pad`.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Ray4 {
+pub(crate) struct SlabRay {
     /// The line's start and direction (what the triangle test takes).
     pub(crate) start: V3d,
     pub(crate) delta: V3d,
-    /// Per axis, splatted: `start + pad`, `start − pad`, `1/delta`.
-    lo_org: [Vec4; 3],
-    hi_org: [Vec4; 3],
-    inv: [Vec4; 3],
+    /// Per axis: `start + pad`, `start − pad`, `1/delta`.
+    lo_org: [f32; 3],
+    hi_org: [f32; 3],
+    inv: [f32; 3],
+    /// Whether the CPU runs [`slab_avx`].
+    avx: bool,
 }
 
-impl Ray4 {
-    pub(crate) fn new(start: V3d, delta: V3d, pad: f32) -> Ray4 {
+impl SlabRay {
+    pub(crate) fn new(start: V3d, delta: V3d, pad: f32) -> SlabRay {
         let inv = V3d::ONE / delta;
         let lo = start + V3d::splat(pad);
         let hi = start - V3d::splat(pad);
-        Ray4 {
+        SlabRay {
             start,
             delta,
-            lo_org: [0, 1, 2].map(|a| Vec4::splat(lo[a])),
-            hi_org: [0, 1, 2].map(|a| Vec4::splat(hi[a])),
-            inv: [0, 1, 2].map(|a| Vec4::splat(inv[a])),
+            lo_org: lo.to_array(),
+            hi_org: hi.to_array(),
+            inv: inv.to_array(),
+            avx: avx(),
         }
     }
 
@@ -83,17 +90,83 @@ impl Ray4 {
     /// ±∞ or, for a start exactly on a grown plane, NaN (a miss), which loses no hit because
     /// the padding exceeds the triangle test's tolerance.
     #[inline]
-    fn slab(&self, q: &QNode, t0: f32, t1: f32) -> (u32, Vec4) {
+    fn slab(&self, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: `avx` is set only when the CPU has AVX.
+            #[allow(unsafe_code)]
+            return unsafe { slab_avx(self, q, t0, t1) };
+        }
+        slab_sse(self, q, t0, t1)
+    }
+}
+
+/// Whether this CPU runs [`slab_avx`].
+fn avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`SlabRay::slab`] four lanes at a time (SSE2).
+#[allow(clippy::needless_range_loop)] // axis `a` of both corners
+fn slab_sse(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
+    let mut mask = 0;
+    let mut entry = [0.0; W];
+    for h in 0..2 {
+        let at = |x: &[f32; W]| Vec4::from_slice(&x[4 * h..4 * h + 4]);
         let mut e = Vec4::splat(t0);
         let mut x = Vec4::splat(t1);
         for a in 0..3 {
-            let p = (q.lo[a] - self.lo_org[a]) * self.inv[a];
-            let r = (q.hi[a] - self.hi_org[a]) * self.inv[a];
-            e = e.max(p.min(r));
-            x = x.min(p.max(r));
+            let inv = Vec4::splat(r.inv[a]);
+            let p = (at(&q.lo[a]) - Vec4::splat(r.lo_org[a])) * inv;
+            let s = (at(&q.hi[a]) - Vec4::splat(r.hi_org[a])) * inv;
+            e = e.max(p.min(s));
+            x = x.min(p.max(s));
         }
-        (e.cmple(x).bitmask() & q.used(), e)
+        mask |= e.cmple(x).bitmask() << (4 * h);
+        e.write_to_slice(&mut entry[4 * h..4 * h + 4]);
     }
+    (mask & q.used(), entry)
+}
+
+/// [`slab_sse`] eight lanes at a time (AVX: the same operations).
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(unsafe_code, clippy::needless_range_loop)]
+unsafe fn slab_avx(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
+    use std::arch::x86_64::*;
+    // SAFETY: the node's arrays are 32-byte aligned (`repr(align(32))`, rows of 8 f32).
+    let ld = |x: &[f32; W]| unsafe { _mm256_load_ps(x.as_ptr()) };
+    let mut e = _mm256_set1_ps(t0);
+    let mut x = _mm256_set1_ps(t1);
+    for a in 0..3 {
+        let inv = _mm256_set1_ps(r.inv[a]);
+        let p = _mm256_mul_ps(
+            _mm256_sub_ps(ld(&q.lo[a]), _mm256_set1_ps(r.lo_org[a])),
+            inv,
+        );
+        let s = _mm256_mul_ps(
+            _mm256_sub_ps(ld(&q.hi[a]), _mm256_set1_ps(r.hi_org[a])),
+            inv,
+        );
+        // `Vec4::min`/`max` are `minps`/`maxps` (second operand on NaN): the same here.
+        e = _mm256_max_ps(e, _mm256_min_ps(p, s));
+        x = _mm256_min_ps(x, _mm256_max_ps(p, s));
+    }
+    let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(e, x)) as u32;
+    let mut entry = [0.0; W];
+    // SAFETY: `entry` holds 8 f32.
+    unsafe { _mm256_storeu_ps(entry.as_mut_ptr(), e) };
+    (mask & q.used(), entry)
 }
 
 /// The triangles of one leaf (at most four) lane by lane for the line test: per axis
@@ -169,8 +242,8 @@ fn surface(n: &WNode) -> f32 {
     d.x * d.y + d.y * d.z + d.z * d.x
 }
 
-/// Collapses binary node `b` (and its subtree) into 4-wide nodes appended to `out`: the
-/// inner child with the largest surface is opened until there are four children.
+/// Collapses binary node `b` (and its subtree) into 8-wide nodes appended to `out`: the
+/// inner child with the largest surface is opened until there are eight children.
 fn collapse(
     bin: &[WNode],
     b: u32,
@@ -182,13 +255,13 @@ fn collapse(
     let me = out.len();
     out.push(QNode::EMPTY);
     let n = &bin[b as usize];
-    let mut kids = [b; 4];
+    let mut kids = [b; W];
     let mut k = 1;
     if n.count() == 0 {
         kids[0] = n.first();
         kids[1] = n.first() + 1;
         k = 2;
-        while k < 4 {
+        while k < W {
             let open = (0..k)
                 .filter(|&i| bin[kids[i] as usize].count() == 0)
                 .max_by(|&i, &j| {
@@ -239,12 +312,12 @@ const LEAF_MAX: usize = 4;
 
 /// Traversal stack depths. A walk first runs with [`FAST`] entries on the thread's stack
 /// (zeroed per query, so kept small: enough for every real world seen) and, should that
-/// overflow, again with [`DEEP`]: three pending siblings per level, plus one, of any tree
+/// overflow, again with [`DEEP`]: seven pending siblings per level, plus one, of any tree
 /// the build makes (a node spans at least one level of the binary build, whose paths are at
 /// most `SAH_DEPTH + 22 = 62` long for the 2^24 triangles the structure takes,
 /// `accel::build_node`).
-const FAST: usize = 32;
-const DEEP: usize = 3 * 62 + 1;
+const FAST: usize = 40;
+const DEEP: usize = (W - 1) * 62 + 1;
 
 /// The world-wide structure (see the module documentation).
 #[derive(Debug, Clone)]
@@ -352,7 +425,12 @@ impl WorldAccel {
     /// The nearest line hits with distance `≤ *far` (the first hit's candidates): the slot
     /// of one of them and whether another triangle has the same distance. Lowers `*far` to
     /// the nearest distance. `[t0, *far]` bounds the slab tests.
-    pub(crate) fn line_nearest(&self, ray: &Ray4, t0: f32, far: &mut f32) -> Option<(u32, bool)> {
+    pub(crate) fn line_nearest(
+        &self,
+        ray: &SlabRay,
+        t0: f32,
+        far: &mut f32,
+    ) -> Option<(u32, bool)> {
         let start = *far;
         if let Some(r) = self.line_nearest_with::<FAST>(ray, t0, far) {
             return r;
@@ -366,7 +444,7 @@ impl WorldAccel {
     #[inline(always)]
     fn line_nearest_with<const STACK: usize>(
         &self,
-        ray: &Ray4,
+        ray: &SlabRay,
         t0: f32,
         far: &mut f32,
     ) -> Option<Option<(u32, bool)>> {
@@ -385,8 +463,6 @@ impl WorldAccel {
             }
             let q = &self.nodes[ni as usize];
             let (mask, e) = ray.slab(q, t0, *far);
-            // Indexed as an array: a Vec4 indexed by a variable lane is a jump table.
-            let e = e.to_array();
             let mut leaves = mask & u32::from(q.leaves);
             while leaves != 0 {
                 let i = leaves.trailing_zeros() as usize;
@@ -409,7 +485,7 @@ impl WorldAccel {
             }
             // Inner children, nearest entry last (popped first).
             let mut inner = mask & !u32::from(q.leaves);
-            let mut kids = [(0u32, 0f32); 4];
+            let mut kids = [(0u32, 0f32); W];
             let mut k = 0;
             while inner != 0 {
                 let i = inner.trailing_zeros() as usize;
@@ -440,7 +516,7 @@ impl WorldAccel {
 
     /// Every line hit (slot, distance) within the slab range `[t0, t1]`, into `out`
     /// (unordered).
-    pub(crate) fn line_all(&self, ray: &Ray4, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
+    pub(crate) fn line_all(&self, ray: &SlabRay, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
         if !self.line_all_with::<FAST>(ray, t0, t1, out) {
             self.line_all_with::<DEEP>(ray, t0, t1, out);
         }
@@ -450,7 +526,7 @@ impl WorldAccel {
     #[inline(always)]
     fn line_all_with<const STACK: usize>(
         &self,
-        ray: &Ray4,
+        ray: &SlabRay,
         t0: f32,
         t1: f32,
         out: &mut Vec<(u32, f32)>,
@@ -622,7 +698,7 @@ mod tests {
         for k in (0..3000).step_by(5) {
             let x = 1.003f32.powi(k) - 1.0;
             let (start, delta) = (V3d::new(x, 0.0, 5.0), V3d::new(0.0, 0.01, -10.0));
-            let ray = Ray4::new(start, delta, 1e-3);
+            let ray = SlabRay::new(start, delta, 1e-3);
             let want: Vec<u32> = (0..tris.len() as u32)
                 .filter(|&i| {
                     let t = tris[i as usize].map(|j| verts[usize::from(j)]);
@@ -646,7 +722,83 @@ mod tests {
             assert_eq!(wa.line_nearest(&ray, -1e-5, &mut fc), na);
             total += want.len();
         }
+        // A line through every box (along the strip of triangles) overflows a small stack;
+        // the public walks then retry with the deep one and find what the deep one finds.
+        let along = SlabRay::new(V3d::new(-1.0, 0.5, 0.05), V3d::new(12.0, 0.0, 0.0), 1e-3);
+        overflowed |= !wa.line_all_with::<2>(&along, -1e-5, 1.0 + 1e-5, &mut a);
+        wa.line_all_with::<DEEP>(&along, -1e-5, 1.0 + 1e-5, &mut b);
+        wa.line_all(&along, -1e-5, 1.0 + 1e-5, &mut a);
+        assert_eq!(a, b);
+        let mut f2 = 1.0 + 1e-5;
+        assert!(wa.line_nearest_with::<2>(&along, -1e-5, &mut f2).is_none());
+        let (mut fd, mut fp) = (1.0 + 1e-5, 1.0 + 1e-5);
+        let deep = wa
+            .line_nearest_with::<DEEP>(&along, -1e-5, &mut fd)
+            .unwrap();
+        assert_eq!(wa.line_nearest(&along, -1e-5, &mut fp), deep);
+        assert_eq!(fp.to_bits(), fd.to_bits());
         assert!(total >= 300, "{total} hits");
         assert!(overflowed, "a 2-entry stack never overflowed");
+    }
+
+    /// The SSE2 and AVX slab tests agree on every lane of every node (mask and entry bits),
+    /// for random lines, axis-parallel ones (zero deltas) and lines starting on a box face.
+    #[test]
+    fn slab_tests_agree() {
+        use crate::collision::tree::build;
+        if !avx() {
+            return;
+        }
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for i in 0..40u16 {
+            for j in 0..40u16 {
+                let (x, z) = (f32::from(i), f32::from(j));
+                verts.push(V3d::new(x, (x * 0.3).sin() + (z * 0.2).cos(), z));
+            }
+        }
+        for i in 0..39u16 {
+            for j in 0..39u16 {
+                let a = i * 40 + j;
+                tris.push([a, a + 1, a + 40]);
+                tris.push([a + 1, a + 41, a + 40]);
+            }
+        }
+        let tree = build(&verts, &tris).unwrap();
+        let acc = Accel::build(&tree, &verts, &tris).unwrap();
+        let wa = WorldAccel::build(&[Some((&acc, tree.bbox))]).unwrap();
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut lanes = 0;
+        for k in 0..400 {
+            let mut start = V3d::new(unit() * 40.0, unit() * 4.0 - 2.0, unit() * 40.0);
+            let mut delta = V3d::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 60.0;
+            match k % 4 {
+                1 => delta.x = 0.0,
+                2 => (delta.y, delta.z) = (0.0, 0.0),
+                3 => start.x = wa.nodes[0].lo[0][0],
+                _ => {}
+            }
+            let ray = SlabRay::new(start, delta, if k % 2 == 0 { 0.0 } else { 1e-3 });
+            for q in &wa.nodes {
+                let (ms, es) = slab_sse(&ray, q, -1e-5, 1.0);
+                #[allow(unsafe_code)]
+                // SAFETY: checked above.
+                let (ma, ea) = unsafe { slab_avx(&ray, q, -1e-5, 1.0) };
+                assert_eq!(ms, ma);
+                for l in 0..W {
+                    if ms & (1 << l) != 0 {
+                        assert_eq!(es[l].to_bits(), ea[l].to_bits());
+                        lanes += 1;
+                    }
+                }
+            }
+        }
+        assert!(lanes > 1000, "{lanes} lanes hit");
     }
 }
