@@ -156,31 +156,39 @@ fn bench(c: &mut Criterion) {
 
     // Interleaved ratios: on a shared machine the load drifts between criterion's separate
     // measurements, so time rwkit and parry3d in alternation, 31 rounds of the 1,000
-    // queries each, and print the median (and range) of the per-round ratios.
+    // queries each, and print the median (and range) of the per-round ratios. Each round
+    // runs each side twice in a row and times both runs: the first starts with the other
+    // library's data in the caches ("cold"), the second with its own ("warm", as criterion
+    // measures).
     let ratio = |name: &str, ours: &dyn Fn(), theirs: &dyn Fn()| {
-        let mut r = Vec::new();
+        let time = |f: &dyn Fn()| {
+            let t0 = Instant::now();
+            f();
+            t0.elapsed().as_secs_f64()
+        };
+        let (mut cold, mut warm) = (Vec::new(), Vec::new());
         let (mut to, mut tt) = (Vec::new(), Vec::new());
         for _ in 0..31 {
-            let t0 = Instant::now();
-            ours();
-            let a = t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            theirs();
-            let b = t0.elapsed().as_secs_f64();
-            r.push(b / a);
-            to.push(a);
-            tt.push(b);
+            let (a_cold, a_warm) = (time(ours), time(ours));
+            let (b_cold, b_warm) = (time(theirs), time(theirs));
+            cold.push(b_cold / a_cold);
+            warm.push(b_warm / a_warm);
+            to.push(a_warm);
+            tt.push(b_warm);
         }
-        for v in [&mut r, &mut to, &mut tt] {
+        for v in [&mut cold, &mut warm, &mut to, &mut tt] {
             v.sort_by(f64::total_cmp);
         }
         eprintln!(
-            "interleaved {name}: rwkit {:.1} K/s, parry3d {:.1} K/s, rwkit/parry3d median {:.2}x (range {:.2}-{:.2})",
+            "interleaved {name}: rwkit {:.1} K/s, parry3d {:.1} K/s (warm); rwkit/parry3d median warm {:.2}x (range {:.2}-{:.2}), cold {:.2}x (range {:.2}-{:.2})",
             1.0 / to[15],
             1.0 / tt[15],
-            r[15],
-            r[0],
-            r[30]
+            warm[15],
+            warm[0],
+            warm[30],
+            cold[15],
+            cold[0],
+            cold[30]
         );
     };
     for (name, rs) in &rays {
