@@ -134,10 +134,10 @@ fn main() {
     let mut nrm = n0.clone();
 
     let mut c = Criterion::default()
-        .configure_from_args()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3))
-        .sample_size(20);
+        .sample_size(20)
+        .configure_from_args();
     let mut g = c.benchmark_group("dmorph 1M vertices, positions + normals");
     g.throughput(Throughput::Elements(VERTICES as u64));
     for case in &cases {

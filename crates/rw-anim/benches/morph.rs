@@ -91,10 +91,10 @@ fn main() {
     }
 
     let mut c = Criterion::default()
-        .configure_from_args()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3))
-        .sample_size(20);
+        .sample_size(20)
+        .configure_from_args();
     let mut g = c.benchmark_group("morph 1M vertices, positions + normals");
     g.throughput(Throughput::Elements(VERTICES as u64));
     g.bench_function("morph_vertices", |b| {

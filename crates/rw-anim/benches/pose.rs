@@ -131,10 +131,10 @@ fn main() {
     }
 
     let mut c = Criterion::default()
-        .configure_from_args()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3))
-        .sample_size(30);
+        .sample_size(30)
+        .configure_from_args();
     let mut g = c.benchmark_group(format!("hanim1 pose, {n} nodes"));
     g.bench_function("add_anim_time(1/60) + update_matrices", |b| {
         b.iter(|| {

@@ -195,10 +195,10 @@ fn bench(c: &mut Criterion, n: usize, group: &str, parts: bool) {
 
 fn main() {
     let mut c = Criterion::default()
-        .configure_from_args()
         .sample_size(30)
         .warm_up_time(std::time::Duration::from_secs(1))
-        .measurement_time(std::time::Duration::from_secs(3));
+        .measurement_time(std::time::Duration::from_secs(3))
+        .configure_from_args();
     bench(&mut c, MATERIALS, "uvanim_10k_materials", true);
     bench(&mut c, 1_000, "uvanim_1k_materials", false);
     c.final_summary();

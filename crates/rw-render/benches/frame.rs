@@ -43,10 +43,10 @@ fn main() {
         return;
     };
     let mut c = Criterion::default()
-        .configure_from_args()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3))
-        .sample_size(10);
+        .sample_size(10)
+        .configure_from_args();
 
     // ---- CPU frame preparation, hanim1 ----
     let e = rw_render::load::engine().unwrap();
