@@ -848,7 +848,7 @@ mod tests {
         assert!(reached > 1000, "{reached} lanes reached steps 6-7");
     }
 
-    /// The same for boxes (`RtIntersectionBBoxTriangle`).
+    /// The same for boxes, with the scalar box test.
     #[test]
     fn box_hits_are_the_plain_walk() {
         let (verts, tris) = hostile_grid();
