@@ -422,6 +422,25 @@ impl WorldAccel {
         (i.sector, i.local)
     }
 
+    /// Tests the packets among `q`'s children in `mask` against the line and calls
+    /// `hit(slot, distance)` for each triangle hit, in lane and slot order.
+    #[inline(always)]
+    fn packet_hits(&self, q: &QNode, mask: u32, ray: &SlabRay, mut hit: impl FnMut(u32, f32)) {
+        let mut leaves = mask & u32::from(q.leaves);
+        while leaves != 0 {
+            let i = leaves.trailing_zeros() as usize;
+            leaves &= leaves - 1;
+            let p = &self.packets[q.child[i] as usize];
+            let (mut lanes, d4) = p.line_test(ray.start, ray.delta);
+            let d4 = d4.to_array();
+            while lanes != 0 {
+                let j = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                hit(p.first + j as u32, d4[j]);
+            }
+        }
+    }
+
     /// The nearest line hits with distance `≤ *far` (the first hit's candidates): the slot
     /// of one of them and whether another triangle has the same distance. Lowers `*far` to
     /// the nearest distance. `[t0, *far]` bounds the slab tests.
@@ -463,26 +482,14 @@ impl WorldAccel {
             }
             let q = &self.nodes[ni as usize];
             let (mask, e) = ray.slab(q, t0, *far);
-            let mut leaves = mask & u32::from(q.leaves);
-            while leaves != 0 {
-                let i = leaves.trailing_zeros() as usize;
-                leaves &= leaves - 1;
-                let p = &self.packets[q.child[i] as usize];
-                let (mut hit, d4) = p.line_test(ray.start, ray.delta);
-                let d4 = d4.to_array();
-                // In slot order, as one test after the other.
-                while hit != 0 {
-                    let j = hit.trailing_zeros() as usize;
-                    hit &= hit - 1;
-                    let d = d4[j];
-                    if d > *far {
-                        continue;
-                    }
+            // In slot order, as one test after the other.
+            self.packet_hits(q, mask, ray, |slot, d| {
+                if d <= *far {
                     tie = best.is_some() && d == *far;
-                    best = Some(p.first + j as u32);
+                    best = Some(slot);
                     *far = d;
                 }
-            }
+            });
             // Inner children, nearest entry last (popped first).
             let mut inner = mask & !u32::from(q.leaves);
             let mut kids = [(0u32, 0f32); W];
@@ -538,19 +545,7 @@ impl WorldAccel {
             sp -= 1;
             let q = &self.nodes[stack[sp] as usize];
             let (mask, _) = ray.slab(q, t0, t1);
-            let mut leaves = mask & u32::from(q.leaves);
-            while leaves != 0 {
-                let i = leaves.trailing_zeros() as usize;
-                leaves &= leaves - 1;
-                let p = &self.packets[q.child[i] as usize];
-                let (mut hit, d4) = p.line_test(ray.start, ray.delta);
-                let d4 = d4.to_array();
-                while hit != 0 {
-                    let j = hit.trailing_zeros() as usize;
-                    hit &= hit - 1;
-                    out.push((p.first + j as u32, d4[j]));
-                }
-            }
+            self.packet_hits(q, mask, ray, |slot, d| out.push((slot, d)));
             let mut inner = mask & !u32::from(q.leaves);
             if sp + inner.count_ones() as usize > STACK {
                 return false;
