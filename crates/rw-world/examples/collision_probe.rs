@@ -1,13 +1,15 @@
 //! Timing and callgrind probe for collision queries on the `collision` bench's scene (its
 //! height field and boxes, `benches/scene/mod.rs`): 1,000 queries through
 //! `CollisionWorld::for_all_intersections` / `first_hit`; prints the number of triangles
-//! reported and the best time of 20 runs.
+//! reported and the best and median time of 20 runs.
 //!
 //! * `PROBE_QUERY` = `sphere` (default), `camera-first`, `camera-all`, `random-first` or
 //!   `random-all`: the bench's spheres, camera pixel rays or random segments;
 //! * `PROBE_N` = the grid size (default 300: 192,000 triangles; 708 is the bench's full
 //!   world, 1,014,528 triangles, at the same density);
-//! * `PROBE_COLD=1` writes 128 MiB before each timed run, so that it starts from memory.
+//! * `PROBE_COLD=1` writes 128 MiB before each timed run, so that it starts from memory;
+//! * `PROBE_FRESH=1` (spheres) gives each timed run 1,000 new spheres, so that nothing
+//!   repeats between runs (branch predictors cannot learn the set).
 //!
 //! ```sh
 //! cargo build --release -p rw-world --example collision_probe
@@ -58,6 +60,20 @@ fn run(cw: &CollisionWorld<'_>, q: &Queries) -> u32 {
     n
 }
 
+/// 1,000 new spheres like the bench's (radius 2–6 near the surface).
+fn fresh_spheres(rng: &mut scene::Rng, size: f32) -> Vec<rw_core::types::Sphere> {
+    (0..1000)
+        .map(|_| {
+            let (x, z) = (rng.unit() * size, rng.unit() * size);
+            let y = scene::height(x, z) + rng.unit() * 4.0 - 2.0;
+            rw_core::types::Sphere {
+                center: rw_core::types::V3d::new(x, y, z),
+                radius: 2.0 + rng.unit() * 4.0,
+            }
+        })
+        .collect()
+}
+
 fn main() {
     let var = |k: &str| std::env::var(k).ok();
     let n: usize = var("PROBE_N").and_then(|v| v.parse().ok()).unwrap_or(300);
@@ -84,15 +100,21 @@ fn main() {
     // same way every time).
     let cold = var("PROBE_COLD").is_some();
     let mut flush = vec![0u8; if cold { 128 << 20 } else { 0 }];
-    let best = (0..20)
+    let fresh = var("PROBE_FRESH").is_some() && kind == "sphere";
+    let mut rng = scene::Rng(99);
+    let mut times: Vec<_> = (0..20)
         .map(|i| {
             flush.iter_mut().for_each(|b| *b = i as u8);
             std::hint::black_box(&flush);
+            let other = fresh.then(|| Queries::Spheres(fresh_spheres(&mut rng, size)));
             let t = std::time::Instant::now();
-            std::hint::black_box(run(&cw, &q));
+            std::hint::black_box(run(&cw, other.as_ref().unwrap_or(&q)));
             t.elapsed()
         })
-        .min()
-        .unwrap_or_default();
-    println!("{kind}: {a} reported; best of 20: {best:.2?} per 1,000 queries");
+        .collect();
+    times.sort();
+    println!(
+        "{kind}: {a} reported; best of 20: {:.2?}, median {:.2?} per 1,000 queries",
+        times[0], times[10]
+    );
 }
