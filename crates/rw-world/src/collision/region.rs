@@ -10,11 +10,13 @@
 //! walk that takes children left to right meets the hits already in callback order —
 //! nothing is collected or sorted, and the callback runs during the walk.
 //!
-//! A packet's four sphere tests (R-ST-2 steps 1, 3 and 5) and box rejections (R-BT-2) run
-//! as four-lane operations with the scalar tests' own operations in the same order, so
-//! their answers are the scalar answers bit for bit wherever they decide; the rest (a
-//! sphere that passes step 3 with no vertex inside, a box that a packet test cannot
-//! reject, any triangle with a non-finite value) goes through the scalar test itself.
+//! A packet's eight sphere tests (R-ST-2 steps 1, 3 and 5, and with AVX steps 6 and 7) and
+//! box rejections (R-BT-2) run lane by lane with the scalar tests' own operations in the
+//! same order, so their answers are the scalar answers bit for bit wherever they decide; the
+//! rest (without AVX, a sphere that passes step 3 with no vertex inside; a box that the
+//! packet test cannot reject; any triangle with a non-finite value) goes through the scalar
+//! test itself. Nodes are culled by the query's box and, for spheres, by a sphere–box
+//! distance test with a wide margin (see `Region::sphere_walk`).
 
 use std::ops::ControlFlow;
 
@@ -563,6 +565,7 @@ impl Region {
         }
     }
 
+    /// The walk of [`Region::for_sphere`] with a packet test (`test`).
     #[inline(always)]
     fn sphere_walk(
         &self,
@@ -593,19 +596,17 @@ impl Region {
             let p = &self.packets[pi];
             let lanes = u32::from(self.lanes[pi]);
             let t = test(p);
-            let exact = lanes >> 8;
-            // Exact lanes that fail step 1 or 3 are rejected here, those that pass step 5
-            // are hits, and so are those that steps 6 and 7 do not separate when the test
-            // ran them; the others go to the scalar test.
-            let mut hit = t.pass & t.inside & exact;
-            if let Some(sep) = t.separated {
-                hit |= t.pass & exact & !t.inside & !sep;
-            }
-            let todo_exact = match t.separated {
-                Some(_) => hit,
-                None => t.pass,
+            let (live, exact) = (lanes & 0xFF, lanes >> 8);
+            // Exact lanes are rejected unless they pass steps 1 and 3; they are hits when a
+            // vertex is inside or, if the test ran steps 6–7, when those do not separate;
+            // otherwise (no steps 6–7) undecided. Undecided and inexact lanes go to the
+            // scalar test.
+            let (hit, undecided) = match t.separated {
+                Some(sep) => (t.pass & (t.inside | !sep), 0),
+                None => (t.pass & t.inside, t.pass & !t.inside),
             };
-            let mut todo = (lanes & 0xFF) & (!exact | todo_exact);
+            let hit = hit & exact;
+            let mut todo = live & (hit | undecided | !exact);
             while todo != 0 {
                 let l = todo.trailing_zeros() as usize;
                 todo &= todo - 1;
