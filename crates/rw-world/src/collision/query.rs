@@ -519,12 +519,11 @@ impl<'w> CollisionWorld<'w> {
                             }),
                         };
                     }
-                    match self.tris(id, brute) {
-                        Some(t) => {
-                            t.for_all(p, &mut T_MAX.clone(), false, &mut |ct, d| cb(id, ct, d))
-                        }
-                        None => ControlFlow::Continue(()),
-                    }
+                    let Some(t) = self.tris(id, brute) else {
+                        return ControlFlow::Continue(());
+                    };
+                    let mut far = T_MAX;
+                    t.for_all(p, &mut far, false, &mut |ct, d| cb(id, ct, d))
                 });
             }
         }
