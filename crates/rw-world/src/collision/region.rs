@@ -327,6 +327,23 @@ unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
     t
 }
 
+/// Asks the CPU to bring `*x` into the cache (a hint: no effect on results).
+#[inline(always)]
+fn prefetch_lines<T>(x: Option<&T>) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(x) = x {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let base = (x as *const T).cast::<i8>();
+        for line in 0..size_of::<T>().div_ceil(64) {
+            // SAFETY: a prefetch never faults; the address is inside `*x`.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(base.add(line * 64))
+            };
+        }
+    }
+}
+
 /// Whether [`sphere_lanes_avx`] can run here.
 fn avx() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -512,18 +529,38 @@ impl Region {
             }
             mask &= keep(&n.lo, &n.hi);
             if n.packets {
+                // Ask for all of them now: the packet tests then wait on memory once, not
+                // once a packet (fresh queries read their packets from DRAM).
+                let mut m = mask;
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    self.prefetch((n.child[l] & !LEAF) as usize);
+                }
                 (pending, from) = (mask, n);
                 continue;
             }
-            // Right to left, so that the leftmost is walked next.
+            // Right to left, so that the leftmost is walked next (and fetched ahead).
             while mask != 0 && sp < stack.len() {
                 let l = 31 - mask.leading_zeros();
                 mask &= !(1 << l);
-                stack[sp] = n.child[l as usize];
+                let c = n.child[l as usize];
+                if c & LEAF != 0 {
+                    self.prefetch((c & !LEAF) as usize);
+                } else {
+                    prefetch_lines(self.nodes.get(c as usize));
+                }
+                stack[sp] = c;
                 sp += 1;
             }
         }
         ControlFlow::Continue(())
+    }
+
+    /// Asks the CPU to bring packet `pi` into the cache.
+    #[inline(always)]
+    fn prefetch(&self, pi: usize) {
+        prefetch_lines(self.packets.get(pi));
     }
 
     /// Lane `l` of packet `pi`: the triangle's index in the sector and its vertices.
