@@ -238,3 +238,20 @@ pub fn geometry_destroy_data(g: &mut Geometry) {
 pub fn geometry_query_data(g: &Geometry) -> bool {
     tree_of(&g.extension).is_some()
 }
+
+/// Asks the CPU to bring `*x` into the cache (a hint: no effect on results).
+#[inline(always)]
+pub(crate) fn prefetch<T>(x: Option<&T>) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(x) = x {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let base = (x as *const T).cast::<i8>();
+        for line in 0..size_of::<T>().div_ceil(64) {
+            // SAFETY: a prefetch never faults; the address is inside `*x`.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(base.add(line * 64))
+            };
+        }
+    }
+}

@@ -24,6 +24,7 @@ use glam::{BVec4A, Vec4};
 use rw_core::types::{BBox, Sphere, V3d};
 
 use super::accel::Item;
+use super::prefetch;
 use crate::intersection::{bbox_triangle, sphere_triangle_with_normal};
 
 /// Triangles in a packet (a leaf of the hierarchy).
@@ -327,23 +328,6 @@ unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
     t
 }
 
-/// Asks the CPU to bring `*x` into the cache (a hint: no effect on results).
-#[inline(always)]
-fn prefetch_lines<T>(x: Option<&T>) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(x) = x {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let base = (x as *const T).cast::<i8>();
-        for line in 0..size_of::<T>().div_ceil(64) {
-            // SAFETY: a prefetch never faults; the address is inside `*x`.
-            #[allow(unsafe_code)]
-            unsafe {
-                _mm_prefetch::<_MM_HINT_T0>(base.add(line * 64))
-            };
-        }
-    }
-}
-
 /// Whether [`sphere_lanes_avx`] can run here.
 fn avx() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -548,7 +532,7 @@ impl Region {
                 if c & LEAF != 0 {
                     self.prefetch((c & !LEAF) as usize);
                 } else {
-                    prefetch_lines(self.nodes.get(c as usize));
+                    prefetch(self.nodes.get(c as usize));
                 }
                 stack[sp] = c;
                 sp += 1;
@@ -560,7 +544,7 @@ impl Region {
     /// Asks the CPU to bring packet `pi` into the cache.
     #[inline(always)]
     fn prefetch(&self, pi: usize) {
-        prefetch_lines(self.packets.get(pi));
+        prefetch(self.packets.get(pi));
     }
 
     /// Lane `l` of packet `pi`: the triangle's index in the sector and its vertices.

@@ -20,6 +20,7 @@ use glam::Vec4;
 use rw_core::types::{BBox, V3d};
 
 use super::accel::{build_bvh, Accel, Item, WNode};
+use super::prefetch;
 use crate::intersection::{RTINTSECEDGEEPS, RTINTSECEPSILON};
 
 /// Children of a node.
@@ -426,6 +427,13 @@ impl WorldAccel {
     /// `hit(slot, distance)` for each triangle hit, in lane and slot order.
     #[inline(always)]
     fn packet_hits(&self, q: &QNode, mask: u32, ray: &SlabRay, mut hit: impl FnMut(u32, f32)) {
+        // Ask for every packet first, so that their loads overlap.
+        let mut leaves = mask & u32::from(q.leaves);
+        while leaves != 0 {
+            let i = leaves.trailing_zeros() as usize;
+            leaves &= leaves - 1;
+            prefetch(self.packets.get(q.child[i] as usize));
+        }
         let mut leaves = mask & u32::from(q.leaves);
         while leaves != 0 {
             let i = leaves.trailing_zeros() as usize;
@@ -514,6 +522,7 @@ impl WorldAccel {
                 return None;
             }
             for &c in &kids[..k] {
+                prefetch(self.nodes.get(c.0 as usize));
                 stack[sp] = c;
                 sp += 1;
             }
@@ -553,6 +562,7 @@ impl WorldAccel {
             while inner != 0 {
                 let i = inner.trailing_zeros() as usize;
                 inner &= inner - 1;
+                prefetch(self.nodes.get(q.child[i] as usize));
                 stack[sp] = q.child[i];
                 sp += 1;
             }
