@@ -576,6 +576,16 @@ mod tests {
     use super::*;
     use crate::intersection::line_triangle_edges;
 
+    /// Uniform values in [0, 1) from a fixed seed (xorshift64).
+    fn unit_rng(mut x: u64) -> impl FnMut() -> f32 {
+        move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
     /// The four-lane line test gives `line_triangle_edges`' answers bit for bit (hit or
     /// not, distance), on random triangles and on the hard cases: lines in the triangle's
     /// plane (parallel), hits exactly on shared edges and vertices of a unit grid, back
@@ -583,13 +593,7 @@ mod tests {
     /// lanes never hit.
     #[test]
     fn packet_line_test_matches_scalar_test() {
-        let mut x = 0x2545_F491_4F6C_DD1Du64;
-        let mut unit = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut unit = unit_rng(0x2545_F491_4F6C_DD1D);
         let v3 = |s: f32, unit: &mut dyn FnMut() -> f32| V3d::new(unit(), unit(), unit()) * s;
         let (mut hits, mut edge_hits, mut total) = (0, 0, 0);
         for k in 0..20_000 {
@@ -772,13 +776,7 @@ mod tests {
         let tree = build(&verts, &tris).unwrap();
         let acc = Accel::build(&tree, &verts, &tris).unwrap();
         let wa = WorldAccel::build(&[Some((&acc, tree.bbox))]).unwrap();
-        let mut x = 0x9E37_79B9_7F4A_7C15u64;
-        let mut unit = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut unit = unit_rng(0x9E37_79B9_7F4A_7C15);
         let mut lanes = 0;
         for k in 0..400 {
             let mut start = V3d::new(unit() * 40.0, unit() * 4.0 - 2.0, unit() * 40.0);
