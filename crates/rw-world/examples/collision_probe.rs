@@ -1,7 +1,8 @@
 //! Timing and callgrind probe for collision queries on the `collision` bench's scene (its
 //! height field and boxes, `benches/scene/mod.rs`): 1,000 queries through
 //! `CollisionWorld::for_all_intersections` / `first_hit`; prints the number of triangles
-//! reported and the best and median time of 20 runs.
+//! reported and the best and median time of 20 runs, and the memory the prepared world takes
+//! (resident-set growth over `CollisionWorld::new` + `prepare`).
 //!
 //! * `PROBE_QUERY` = `sphere` (default), `camera-first`, `camera-all`, `random-first` or
 //!   `random-all`: the bench's spheres, camera pixel rays or random segments;
@@ -60,6 +61,14 @@ fn run(cw: &CollisionWorld<'_>, q: &Queries) -> u32 {
     n
 }
 
+/// This process's resident memory in MiB (Linux `/proc/self/status`), if known.
+fn resident_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
 /// 1,000 new spheres like the bench's (radius 2–6 near the surface).
 fn fresh_spheres(rng: &mut scene::Rng, size: f32) -> Vec<rw_core::types::Sphere> {
     (0..1000)
@@ -81,8 +90,17 @@ fn main() {
     let tris = scene::scene_sized(n, size);
     let mut world = build_world(&tris, 8192, None);
     collision::world_build_data(&mut world).unwrap();
+    let before = resident_mib();
     let cw = CollisionWorld::new(&world);
     cw.prepare();
+    if let (Some(a), Some(b)) = (before, resident_mib()) {
+        println!(
+            "{} triangles; CollisionWorld::new + prepare: {:.0} MiB resident ({:.0} bytes a triangle)",
+            tris.len(),
+            b - a,
+            (b - a) * 1048576.0 / tris.len() as f64
+        );
+    }
     let kind = var("PROBE_QUERY").unwrap_or_else(|| "sphere".into());
     let random = || scene::random_rays(&world.bounding_box(), 1000);
     let q = match kind.as_str() {
