@@ -86,8 +86,8 @@ pub(crate) struct Accel {
     region: Region,
 }
 
-/// A triangle hit in one sector: (order key, slot, unit normal, distance).
-pub(crate) type Hit = (u64, u32, V3d, f32);
+/// A line hit in one sector: (order key, slot, distance).
+pub(crate) type Hit = (u64, u32, f32);
 
 /// A primitive to place in a BVH: its box, centroid and slot.
 pub(super) struct Item {
@@ -304,7 +304,7 @@ impl Accel {
                 for s in n.first()..n.first() + n.count() {
                     let [v0, e1, e2] = self.edges[s as usize];
                     if let Some(d) = line_triangle_edges(ray.start, ray.delta, v0, e1, e2) {
-                        out.push((0, s, V3d::ZERO, d));
+                        out.push((0, s, d));
                     }
                 }
                 continue;

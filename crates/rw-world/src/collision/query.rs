@@ -300,20 +300,15 @@ impl SectorData<'_> {
     }
 }
 
-/// Reports the sorted `hits` of one sector; `Break` when the callback stopped.
-fn report<F>(id: SectorId, acc: &Accel, p: &Prim, hits: &[Hit], cb: &mut F) -> ControlFlow<()>
+/// Reports the sorted line `hits` of one sector; `Break` when the callback stopped.
+fn report<F>(id: SectorId, acc: &Accel, hits: &[Hit], cb: &mut F) -> ControlFlow<()>
 where
     F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
 {
-    for &(_, slot, normal, d) in hits {
+    for &(_, slot, d) in hits {
         let (index, v) = acc.triangle(slot);
-        // Sphere and box hits carry the normal of their test; line hits compute it here.
-        let normal = match p {
-            Prim::Line { .. } => unit_normal(&v),
-            _ => normal,
-        };
         let ct = CollisionTriangle {
-            normal,
+            normal: unit_normal(&v),
             point: v[0],
             index,
             vertices: v,
@@ -461,13 +456,13 @@ impl<'w> CollisionWorld<'w> {
                             if let Some((slot, d)) =
                                 acc.line_first(tree, bounds, &ray, t0, T_MAX, &mut far)
                             {
-                                let h = [(0, slot, V3d::ZERO, d)];
-                                let _ = report(ls.sector, acc, p, &h, cb);
+                                let h = [(0, slot, d)];
+                                let _ = report(ls.sector, acc, &h, cb);
                             }
                             it.set_far_clip(far);
                         } else {
                             acc.line_hits(tree, bounds, &ray, t0, T_MAX, &mut hits);
-                            if report(ls.sector, acc, p, &hits, cb).is_break() {
+                            if report(ls.sector, acc, &hits, cb).is_break() {
                                 return;
                             }
                         }
