@@ -10,7 +10,11 @@
 //!   world, 1,014,528 triangles, at the same density);
 //! * `PROBE_COLD=1` writes 128 MiB before each timed run, so that it starts from memory;
 //! * `PROBE_FRESH=1` (spheres) gives each timed run 1,000 new spheres, so that nothing
-//!   repeats between runs (branch predictors cannot learn the set).
+//!   repeats between runs (branch predictors cannot learn the set);
+//! * `PROBE_DISTINCT=k` (spheres) repeats only `k` distinct spheres to make up the 1,000 (a
+//!   working set that stays in the caches);
+//! * `PROBE_SEQ=1` also prints six consecutive runs after writing 128 MiB, three times (how
+//!   many runs the caches take to warm up).
 //!
 //! ```sh
 //! cargo build --release -p rw-world --example collision_probe
@@ -104,7 +108,15 @@ fn main() {
     let kind = var("PROBE_QUERY").unwrap_or_else(|| "sphere".into());
     let random = || scene::random_rays(&world.bounding_box(), 1000);
     let q = match kind.as_str() {
-        "sphere" => Queries::Spheres(scene::spheres_in(1000, size)),
+        "sphere" => {
+            // PROBE_DISTINCT=k: only k distinct spheres, repeated to 1,000 (a working set
+            // that stays in the caches).
+            let k: usize = var("PROBE_DISTINCT")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1000);
+            let s = scene::spheres_in(k.clamp(1, 1000), size);
+            Queries::Spheres((0..1000).map(|i| s[i % s.len()]).collect())
+        }
         "camera-first" => Queries::First(scene::camera_rays()),
         "camera-all" => Queries::All(scene::camera_rays()),
         "random-first" => Queries::First(random()),
@@ -130,6 +142,22 @@ fn main() {
             t.elapsed()
         })
         .collect();
+    if var("PROBE_SEQ").is_some() {
+        // Six consecutive runs after writing 128 MiB: how fast the caches warm up.
+        let mut flush = vec![0u8; 128 << 20];
+        for k in 0..3u8 {
+            flush.iter_mut().for_each(|b| *b = k);
+            std::hint::black_box(&flush);
+            let seq: Vec<_> = (0..6)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    std::hint::black_box(run(&cw, &q));
+                    format!("{:.2?}", t.elapsed())
+                })
+                .collect();
+            println!("after a flush: {}", seq.join(", "));
+        }
+    }
     times.sort();
     println!(
         "{kind}: {a} reported; best of 20: {:.2?}, median {:.2?} per 1,000 queries",

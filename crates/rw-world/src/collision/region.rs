@@ -8,7 +8,8 @@
 //! R-ST-2 unit normal lane by lane), and builds a 4-wide hierarchy that follows the tree's
 //! own subtrees: each node and packet covers a contiguous range of slots, so a depth-first
 //! walk that takes children left to right meets the hits already in callback order —
-//! nothing is collected or sorted, and the callback runs during the walk.
+//! nothing is sorted, and the callback runs during the walk (sphere hits a small batch at a
+//! time, see `Region::sphere_walk`).
 //!
 //! A packet's eight sphere tests (R-ST-2 steps 1, 3 and 5, and with AVX steps 6 and 7) and
 //! box rejections (R-BT-2) run lane by lane with the scalar tests' own operations in the
@@ -16,7 +17,8 @@
 //! rest (without AVX, a sphere that passes step 3 with no vertex inside; a box that the
 //! packet test cannot reject; any triangle with a non-finite value) goes through the scalar
 //! test itself. Nodes are culled by the query's box and, for spheres, by a sphere–box
-//! distance test with a wide margin (see `Region::sphere_walk`).
+//! distance test with a wide margin (see `Region::sphere_walk`). With AVX the whole sphere
+//! walk is compiled for AVX (`Region::for_sphere_avx`), so the packet test inlines into it.
 
 use std::ops::ControlFlow;
 
@@ -31,6 +33,26 @@ use crate::intersection::{bbox_triangle, sphere_triangle_with_normal};
 const LANES: usize = 8;
 /// A child lane that is a packet: bit 31 and the packet's index.
 const LEAF: u32 = 1 << 31;
+/// Sphere hits held before they are reported (see `Region::sphere_walk`).
+const HIT_BATCH: usize = 56;
+
+/// For each 8-bit lane mask, its set lanes in ascending order, 3 bits each from bit 0.
+const COMPRESS: [u32; 256] = {
+    let mut t = [0u32; 256];
+    let mut m = 0;
+    while m < 256 {
+        let (mut l, mut k) = (0, 0);
+        while l < 8 {
+            if m & (1 << l) != 0 {
+                t[m] |= (l as u32) << (3 * k);
+                k += 1;
+            }
+            l += 1;
+        }
+        m += 1;
+    }
+    t
+};
 
 /// Eight triangles lane by lane: `v[k][axis]` is vertex `k`'s coordinate, `n[axis]` the
 /// unit normal of R-ST-2 step 2 ([`crate::intersection::sphere_triangle_normal`]).
@@ -149,23 +171,11 @@ pub(crate) fn reported_distance(s: &Sphere, distance: f32) -> f32 {
 }
 
 /// The packet test's answer: lanes passing R-ST-2 steps 1 and 3, lanes with a vertex inside
-/// (step 5), lanes that steps 6 or 7 separate (when the test ran them), and the distance a
-/// hit reports ([`reported_distance`] of minus step 3's plane distance).
+/// (step 5), and lanes that steps 6 or 7 separate (when the test ran them).
 struct SphereTest {
     pass: u32,
     inside: u32,
     separated: Option<u32>,
-    d: [f32; LANES],
-}
-
-/// `−d / r` lane by lane as [`reported_distance`] computes it (`0` for `r ≤ 0`).
-#[inline]
-fn reported_lanes(d: Vec4, r: f32) -> Vec4 {
-    if r > 0.0 {
-        -d / Vec4::splat(r)
-    } else {
-        Vec4::ZERO
-    }
 }
 
 /// R-ST-2 steps 1, 3 and 5 on a packet, four lanes at a time (SSE2), with the scalar test's
@@ -178,7 +188,6 @@ fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
         pass: 0,
         inside: 0,
         separated: None,
-        d: [0.0; LANES],
     };
     for h in 0..2 {
         let at = |x: &[f32; LANES]| Vec4::from_slice(&x[4 * h..4 * h + 4]);
@@ -197,7 +206,6 @@ fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
         let inside = l2(&vc[0]).cmple(r2) | l2(&vc[1]).cmple(r2) | l2(&vc[2]).cmple(r2);
         t.pass |= (!out & near).bitmask() << (4 * h);
         t.inside |= inside.bitmask() << (4 * h);
-        reported_lanes(d, q.r).write_to_slice(&mut t.d[4 * h..4 * h + 4]);
     }
     t
 }
@@ -208,6 +216,7 @@ fn sphere_lanes_sse(p: &Packet, q: &SphereLanes) -> SphereTest {
 /// The CPU must have AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
+#[inline]
 #[allow(unsafe_code, clippy::needless_range_loop)]
 unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
     use std::arch::x86_64::*;
@@ -263,16 +272,7 @@ unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
         pass: _mm256_movemask_ps(pass) as u32,
         inside: _mm256_movemask_ps(inside) as u32,
         separated: None,
-        d: [0.0; LANES],
     };
-    let reported = if q.r > 0.0 {
-        let minus = _mm256_xor_ps(d, _mm256_set1_ps(-0.0));
-        _mm256_div_ps(minus, r)
-    } else {
-        _mm256_setzero_ps()
-    };
-    // SAFETY: `t.d` holds 8 f32.
-    unsafe { _mm256_storeu_ps(t.d.as_mut_ptr(), reported) };
     if t.pass & !t.inside == 0 {
         return t;
     }
@@ -547,6 +547,13 @@ impl Region {
         prefetch(self.packets.get(pi));
     }
 
+    /// Lane `l` of packet `pi`: the R-ST-2 unit normal (NaN for a degenerate triangle).
+    #[inline]
+    fn normal(&self, pi: usize, l: usize) -> V3d {
+        let p = &self.packets[pi];
+        V3d::new(p.n[0][l], p.n[1][l], p.n[2][l])
+    }
+
     /// Lane `l` of packet `pi`: the triangle's index in the sector and its vertices.
     #[inline]
     fn triangle(&self, pi: usize, l: usize) -> (usize, [V3d; 3]) {
@@ -576,14 +583,33 @@ impl Region {
         use_avx: bool,
         f: impl FnMut(usize, &[V3d; 3], V3d, f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let q = SphereLanes::new(s);
+        #[cfg(target_arch = "x86_64")]
         if use_avx && avx() {
             // SAFETY: the CPU has AVX (checked just above).
             #[allow(unsafe_code)]
-            self.sphere_walk(s, cube, f, |p| unsafe { sphere_lanes_avx(p, &q) })
-        } else {
-            self.sphere_walk(s, cube, f, |p| sphere_lanes_sse(p, &q))
+            return unsafe { self.for_sphere_avx(s, cube, f) };
         }
+        let q = SphereLanes::new(s);
+        self.sphere_walk(s, cube, f, |p| sphere_lanes_sse(p, &q))
+    }
+
+    /// [`Region::for_sphere`] compiled for AVX as a whole, so that the packet test inlines
+    /// into the walk.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[allow(unsafe_code)]
+    unsafe fn for_sphere_avx(
+        &self,
+        s: &Sphere,
+        cube: &BBox,
+        f: impl FnMut(usize, &[V3d; 3], V3d, f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let q = SphereLanes::new(s);
+        // SAFETY: this function runs only where the CPU has AVX.
+        self.sphere_walk(s, cube, f, |p| unsafe { sphere_lanes_avx(p, &q) })
     }
 
     /// The walk of [`Region::for_sphere`] with a packet test (`test`).
@@ -613,6 +639,12 @@ impl Region {
             }
             (!near.cmpgt(reach + far * 1e-4)).bitmask()
         };
+        // Hits wait in `slots` (packet × 8 + lane, in callback order) and are reported in
+        // batches: appending a packet's hits takes no branch per hit, and the one loop that
+        // reports them runs long, so its exit is mispredicted once a batch rather than once
+        // a packet.
+        let mut slots = [0u32; HIT_BATCH + LANES];
+        let mut n = 0usize;
         self.walk(cube.inf, cube.sup, keep, |pi| {
             let p = &self.packets[pi];
             let lanes = u32::from(self.lanes[pi]);
@@ -627,23 +659,58 @@ impl Region {
                 None => (t.pass & t.inside, t.pass & !t.inside),
             };
             let hit = hit & exact;
-            let mut todo = live & (hit | undecided | !exact);
-            while todo != 0 {
-                let l = todo.trailing_zeros() as usize;
-                todo &= todo - 1;
-                let (index, v) = self.triangle(pi, l);
-                let nh = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
-                if hit & (1 << l) != 0 {
-                    f(index, &v, nh, t.d[l])?;
-                } else {
-                    let nh = (!nh.x.is_nan()).then_some(nh);
-                    if let Some(h) = sphere_triangle_with_normal(s, &v, nh) {
-                        f(index, &v, h.normal, reported_distance(s, h.distance))?;
-                    }
+            let slow = live & (undecided | !exact);
+            let base = (pi as u32) << 3;
+            if slow == 0 {
+                let packed = COMPRESS[hit as usize];
+                let dst: &mut [u32; LANES] = (&mut slots[n..n + LANES]).try_into().unwrap();
+                for (k, d) in dst.iter_mut().enumerate() {
+                    *d = base | ((packed >> (3 * k)) & 7);
+                }
+                n += hit.count_ones() as usize;
+            } else {
+                let mut todo = live & (hit | slow);
+                while todo != 0 {
+                    let l = todo.trailing_zeros();
+                    todo &= todo - 1;
+                    let take = hit & (1 << l) != 0 || {
+                        let (_, v) = self.triangle(pi, l as usize);
+                        let nh = self.normal(pi, l as usize);
+                        let nh = (!nh.x.is_nan()).then_some(nh);
+                        sphere_triangle_with_normal(s, &v, nh).is_some()
+                    };
+                    slots[n] = base | l;
+                    n += usize::from(take);
                 }
             }
+            if n > HIT_BATCH {
+                self.report_sphere_hits(s, &slots[..n], &mut f)?;
+                n = 0;
+            }
             ControlFlow::Continue(())
-        })
+        })?;
+        self.report_sphere_hits(s, &slots[..n], &mut f)
+    }
+
+    /// Reports the sphere hits in `slots` (packet × 8 + lane): `f(index, vertices, normal,
+    /// distance)` with the outputs of R-ST-2 step 4, computed as the scalar test computes
+    /// them (the normal is step 2's, `d = (v0 − c)·n`, the distance [`reported_distance`]
+    /// of `−d`).
+    #[inline(always)]
+    fn report_sphere_hits(
+        &self,
+        s: &Sphere,
+        slots: &[u32],
+        f: &mut impl FnMut(usize, &[V3d; 3], V3d, f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        for &slot in slots {
+            let (pi, l) = ((slot >> 3) as usize, (slot & 7) as usize);
+            let (index, v) = self.triangle(pi, l);
+            let nh = self.normal(pi, l);
+            let d = (v[0] - s.center).dot(nh);
+            f(index, &v, nh, reported_distance(s, -d))?;
+        }
+        ControlFlow::Continue(())
     }
 
     /// Every triangle the box meets (`RtIntersectionBBoxTriangle`, R-BT-1..3), in callback
@@ -864,7 +931,6 @@ mod tests {
                         }
                     }
                 }
-                assert_eq!(a.d.map(f32::to_bits), b.d.map(f32::to_bits));
             }
         }
         assert!(reached > 1000, "{reached} lanes reached steps 6-7");
@@ -896,7 +962,8 @@ mod tests {
         assert!(total > 2000, "{total} hits");
     }
 
-    /// `Break` from the callback stops the walk at once.
+    /// `Break` from the callback stops the walk at once, in the first batch of hits or in a
+    /// later one.
     #[test]
     fn break_stops_the_walk() {
         let (verts, tris) = hostile_grid();
@@ -906,16 +973,18 @@ mod tests {
             center: V3d::new(15.0, 0.0, 15.0),
             radius: 40.0,
         };
-        let mut calls = 0;
-        let flow = region.for_sphere(&s, &cube(&s), |_, _, _, _| {
-            calls += 1;
-            if calls == 7 {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        });
-        assert!(flow.is_break());
-        assert_eq!(calls, 7);
+        for stop in [1, 7, HIT_BATCH, HIT_BATCH + 3, 5 * HIT_BATCH] {
+            let mut calls = 0;
+            let flow = region.for_sphere(&s, &cube(&s), |_, _, _, _| {
+                calls += 1;
+                if calls == stop {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            });
+            assert!(flow.is_break());
+            assert_eq!(calls, stop);
+        }
     }
 }
