@@ -142,6 +142,7 @@ fn slab_sse(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
 /// The CPU must have AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
+#[inline]
 #[allow(unsafe_code, clippy::needless_range_loop)]
 unsafe fn slab_avx(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
     use std::arch::x86_64::*;
@@ -458,12 +459,50 @@ impl WorldAccel {
         t0: f32,
         far: &mut f32,
     ) -> Option<(u32, bool)> {
+        #[cfg(target_arch = "x86_64")]
+        if ray.avx {
+            // SAFETY: `avx` is set only when the CPU has AVX.
+            #[allow(unsafe_code)]
+            return unsafe { self.line_nearest_avx(ray, t0, far) };
+        }
+        self.line_nearest_in(ray, t0, far, slab_sse)
+    }
+
+    /// [`WorldAccel::line_nearest`] compiled for AVX as a whole, so that the slab test
+    /// inlines into the walk.
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[allow(unsafe_code)]
+    unsafe fn line_nearest_avx(
+        &self,
+        ray: &SlabRay,
+        t0: f32,
+        far: &mut f32,
+    ) -> Option<(u32, bool)> {
+        // SAFETY: this function runs only where the CPU has AVX.
+        self.line_nearest_in(ray, t0, far, |r, q, a, b| unsafe { slab_avx(r, q, a, b) })
+    }
+
+    /// [`WorldAccel::line_nearest`] with the slab test `slab`: the small stack first, the
+    /// deep one should it overflow.
+    #[inline(always)]
+    fn line_nearest_in(
+        &self,
+        ray: &SlabRay,
+        t0: f32,
+        far: &mut f32,
+        slab: impl Fn(&SlabRay, &QNode, f32, f32) -> (u32, [f32; W]),
+    ) -> Option<(u32, bool)> {
         let start = *far;
-        if let Some(r) = self.line_nearest_with::<FAST>(ray, t0, far) {
+        if let Some(r) = self.line_nearest_with::<FAST>(ray, t0, far, &slab) {
             return r;
         }
         *far = start;
-        self.line_nearest_with::<DEEP>(ray, t0, far).flatten()
+        self.line_nearest_with::<DEEP>(ray, t0, far, &slab)
+            .flatten()
     }
 
     /// [`WorldAccel::line_nearest`] with a stack of `STACK` entries; `None` when it
@@ -474,6 +513,7 @@ impl WorldAccel {
         ray: &SlabRay,
         t0: f32,
         far: &mut f32,
+        slab: &impl Fn(&SlabRay, &QNode, f32, f32) -> (u32, [f32; W]),
     ) -> Option<Option<(u32, bool)>> {
         let mut best: Option<u32> = None;
         let mut tie = false;
@@ -489,7 +529,7 @@ impl WorldAccel {
                 continue;
             }
             let q = &self.nodes[ni as usize];
-            let (mask, e) = ray.slab(q, t0, *far);
+            let (mask, e) = slab(ray, q, t0, *far);
             // In slot order, as one test after the other.
             self.packet_hits(q, mask, ray, |slot, d| {
                 if d <= *far {
@@ -533,8 +573,42 @@ impl WorldAccel {
     /// Every line hit (slot, distance) within the slab range `[t0, t1]`, into `out`
     /// (unordered).
     pub(crate) fn line_all(&self, ray: &SlabRay, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
-        if !self.line_all_with::<FAST>(ray, t0, t1, out) {
-            self.line_all_with::<DEEP>(ray, t0, t1, out);
+        #[cfg(target_arch = "x86_64")]
+        if ray.avx {
+            // SAFETY: `avx` is set only when the CPU has AVX.
+            #[allow(unsafe_code)]
+            return unsafe { self.line_all_avx(ray, t0, t1, out) };
+        }
+        self.line_all_in(ray, t0, t1, out, slab_sse);
+    }
+
+    /// [`WorldAccel::line_all`] compiled for AVX as a whole (see
+    /// [`WorldAccel::line_nearest_avx`]).
+    ///
+    /// # Safety
+    /// The CPU must have AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[allow(unsafe_code)]
+    unsafe fn line_all_avx(&self, ray: &SlabRay, t0: f32, t1: f32, out: &mut Vec<(u32, f32)>) {
+        // SAFETY: this function runs only where the CPU has AVX.
+        self.line_all_in(ray, t0, t1, out, |r, q, a, b| unsafe {
+            slab_avx(r, q, a, b)
+        });
+    }
+
+    /// [`WorldAccel::line_all`] with the slab test `slab`.
+    #[inline(always)]
+    fn line_all_in(
+        &self,
+        ray: &SlabRay,
+        t0: f32,
+        t1: f32,
+        out: &mut Vec<(u32, f32)>,
+        slab: impl Fn(&SlabRay, &QNode, f32, f32) -> (u32, [f32; W]),
+    ) {
+        if !self.line_all_with::<FAST>(ray, t0, t1, out, &slab) {
+            self.line_all_with::<DEEP>(ray, t0, t1, out, &slab);
         }
     }
 
@@ -546,6 +620,7 @@ impl WorldAccel {
         t0: f32,
         t1: f32,
         out: &mut Vec<(u32, f32)>,
+        slab: &impl Fn(&SlabRay, &QNode, f32, f32) -> (u32, [f32; W]),
     ) -> bool {
         out.clear();
         let mut stack = [0u32; STACK];
@@ -553,7 +628,7 @@ impl WorldAccel {
         while sp > 0 {
             sp -= 1;
             let q = &self.nodes[stack[sp] as usize];
-            let (mask, _) = ray.slab(q, t0, t1);
+            let (mask, _) = slab(ray, q, t0, t1);
             self.packet_hits(q, mask, ray, |slot, d| out.push((slot, d)));
             let mut inner = mask & !u32::from(q.leaves);
             if sp + inner.count_ones() as usize > STACK {
@@ -704,6 +779,7 @@ mod tests {
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let mut overflowed = false;
         let mut total = 0;
+        let slab = |r: &SlabRay, q: &QNode, t0: f32, t1: f32| r.slab(q, t0, t1);
         for k in (0..3000).step_by(5) {
             let x = 1.003f32.powi(k) - 1.0;
             let (start, delta) = (V3d::new(x, 0.0, 5.0), V3d::new(0.0, 0.01, -10.0));
@@ -714,16 +790,20 @@ mod tests {
                     line_triangle(start, delta, t[0], t[1], t[2]).is_some()
                 })
                 .collect();
-            assert!(wa.line_all_with::<FAST>(&ray, -1e-5, 1.0 + 1e-5, &mut a));
-            assert!(wa.line_all_with::<DEEP>(&ray, -1e-5, 1.0 + 1e-5, &mut b));
+            assert!(wa.line_all_with::<FAST>(&ray, -1e-5, 1.0 + 1e-5, &mut a, &slab));
+            assert!(wa.line_all_with::<DEEP>(&ray, -1e-5, 1.0 + 1e-5, &mut b, &slab));
             assert_eq!(a, b, "ray at x = {x}");
-            overflowed |= !wa.line_all_with::<2>(&ray, -1e-5, 1.0 + 1e-5, &mut b);
+            overflowed |= !wa.line_all_with::<2>(&ray, -1e-5, 1.0 + 1e-5, &mut b, &slab);
             let mut got: Vec<u32> = a.iter().map(|h| wa.info[h.0 as usize].index).collect();
             got.sort_unstable();
             assert_eq!(got, want, "ray at x = {x}");
             let (mut fa, mut fb) = (1.0 + 1e-5, 1.0 + 1e-5);
-            let na = wa.line_nearest_with::<FAST>(&ray, -1e-5, &mut fa).unwrap();
-            let nb = wa.line_nearest_with::<DEEP>(&ray, -1e-5, &mut fb).unwrap();
+            let na = wa
+                .line_nearest_with::<FAST>(&ray, -1e-5, &mut fa, &slab)
+                .unwrap();
+            let nb = wa
+                .line_nearest_with::<DEEP>(&ray, -1e-5, &mut fb, &slab)
+                .unwrap();
             assert_eq!((na, fa.to_bits()), (nb, fb.to_bits()), "ray at x = {x}");
             assert_eq!(na.is_some(), !want.is_empty(), "ray at x = {x}");
             // The public walk retries a stack overflow with the deep stack.
@@ -734,15 +814,17 @@ mod tests {
         // A line through every box (along the strip of triangles) overflows a small stack;
         // the public walks then retry with the deep one and find what the deep one finds.
         let along = SlabRay::new(V3d::new(-1.0, 0.5, 0.05), V3d::new(12.0, 0.0, 0.0), 1e-3);
-        overflowed |= !wa.line_all_with::<2>(&along, -1e-5, 1.0 + 1e-5, &mut a);
-        wa.line_all_with::<DEEP>(&along, -1e-5, 1.0 + 1e-5, &mut b);
+        overflowed |= !wa.line_all_with::<2>(&along, -1e-5, 1.0 + 1e-5, &mut a, &slab);
+        wa.line_all_with::<DEEP>(&along, -1e-5, 1.0 + 1e-5, &mut b, &slab);
         wa.line_all(&along, -1e-5, 1.0 + 1e-5, &mut a);
         assert_eq!(a, b);
         let mut f2 = 1.0 + 1e-5;
-        assert!(wa.line_nearest_with::<2>(&along, -1e-5, &mut f2).is_none());
+        assert!(wa
+            .line_nearest_with::<2>(&along, -1e-5, &mut f2, &slab)
+            .is_none());
         let (mut fd, mut fp) = (1.0 + 1e-5, 1.0 + 1e-5);
         let deep = wa
-            .line_nearest_with::<DEEP>(&along, -1e-5, &mut fd)
+            .line_nearest_with::<DEEP>(&along, -1e-5, &mut fd, &slab)
             .unwrap();
         assert_eq!(wa.line_nearest(&along, -1e-5, &mut fp), deep);
         assert_eq!(fp.to_bits(), fd.to_bits());
