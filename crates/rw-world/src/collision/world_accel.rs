@@ -85,21 +85,6 @@ impl SlabRay {
             avx: avx(),
         }
     }
-
-    /// The lanes of `q` whose grown boxes the line meets within `[t0, t1]` (bit mask) and
-    /// their entry parameters. As in the per-sector slab test, an axis with delta 0 gives
-    /// ±∞ or, for a start exactly on a grown plane, NaN (a miss), which loses no hit because
-    /// the padding exceeds the triangle test's tolerance.
-    #[inline]
-    fn slab(&self, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
-        #[cfg(target_arch = "x86_64")]
-        if self.avx {
-            // SAFETY: `avx` is set only when the CPU has AVX.
-            #[allow(unsafe_code)]
-            return unsafe { slab_avx(self, q, t0, t1) };
-        }
-        slab_sse(self, q, t0, t1)
-    }
 }
 
 /// Whether this CPU runs [`slab_avx`].
@@ -114,7 +99,10 @@ fn avx() -> bool {
     }
 }
 
-/// [`SlabRay::slab`] four lanes at a time (SSE2).
+/// The lanes of `q` whose grown boxes the line meets within `[t0, t1]` (bit mask) and
+/// their entry parameters, four lanes at a time (SSE2). As in the per-sector slab test, an
+/// axis with delta 0 gives ±∞ or, for a start exactly on a grown plane, NaN (a miss), which
+/// loses no hit because the padding exceeds the triangle test's tolerance.
 #[allow(clippy::needless_range_loop)] // axis `a` of both corners
 fn slab_sse(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
     let mut mask = 0;
@@ -779,7 +767,8 @@ mod tests {
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let mut overflowed = false;
         let mut total = 0;
-        let slab = |r: &SlabRay, q: &QNode, t0: f32, t1: f32| r.slab(q, t0, t1);
+        // The public walks take the AVX slab test where the CPU has it: against these.
+        let slab = slab_sse;
         for k in (0..3000).step_by(5) {
             let x = 1.003f32.powi(k) - 1.0;
             let (start, delta) = (V3d::new(x, 0.0, 5.0), V3d::new(0.0, 0.01, -10.0));
