@@ -108,6 +108,17 @@ fn line_pad(start: V3d, delta: V3d, b: &BBox) -> f32 {
     scale * 2e-5 + (start.abs().max_element() + delta.abs().max_element()) * 2e-6
 }
 
+/// Whether the line meets `b` grown by `pad` within `[T_MIN, far]`, as
+/// [`clip_line_to_bbox`] decides it (the sector walk's clip); `at` is the line's point at
+/// `far`. A point inside `b` grown by half the padding settles it without the clip: the
+/// clip's rounding is far below that margin (`line_pad` grows with the coordinates).
+#[inline]
+fn line_reaches(start: V3d, delta: V3d, b: &BBox, pad: f32, far: f32, at: V3d) -> bool {
+    let half = V3d::splat(pad * 0.5);
+    (at.cmpge(b.inf - half).all() && at.cmple(b.sup + half).all())
+        || clip_line_to_bbox(start, delta, b, pad, T_MIN, far).is_some()
+}
+
 /// Padding of a sphere's bounding cube (rounding of `v − c` against `c ± r`).
 fn sphere_cube(s: &Sphere) -> BBox {
     let r = s.radius + (s.center.abs().max_element() + s.radius) * 1e-6;
@@ -577,7 +588,7 @@ impl<'w> CollisionWorld<'w> {
         }
         let tree_box = wa.tree_box(si);
         let tpad = line_pad(start, delta, tree_box);
-        if clip_line_to_bbox(start, delta, tree_box, tpad, T_MIN, far).is_none() {
+        if !line_reaches(start, delta, tree_box, tpad, far, at) {
             return false;
         }
         let (index, v) = wa.triangle(slot);
@@ -1034,6 +1045,47 @@ mod tests {
         fn v(&mut self, s: f32) -> V3d {
             V3d::new(self.unit() * s, self.unit() * s, self.unit() * s)
         }
+    }
+
+    /// `line_reaches`' shortcut never accepts what the clip rejects: lines of every scale
+    /// whose point at `far` lies on the half-padded face of the box, or just inside it.
+    #[test]
+    fn line_reach_shortcut_agrees_with_the_clip() {
+        let mut rng = Rng(0x5eed);
+        let mut checked = 0;
+        for k in 0..20_000 {
+            let scale = 10f32.powi(k % 9 - 3);
+            let start = (rng.v(2.0) - V3d::ONE) * scale;
+            let delta = (rng.v(2.0) - V3d::ONE) * scale * 3.0;
+            let far = rng.unit() * T_MAX;
+            let at = start + delta * far;
+            let ext = rng.v(scale) + V3d::splat(1e-6 * scale);
+            let mut b = BBox {
+                inf: at - ext,
+                sup: at + ext,
+            };
+            let pad = line_pad(start, delta, &b);
+            // Put `at` on one face of the half-padded box (or a hair inside).
+            let (axis, low) = ((k % 3) as usize, k % 2 == 0);
+            let inset = if k % 4 < 2 { 0.0 } else { pad * 1e-3 };
+            if low {
+                b.inf[axis] = at[axis] + pad * 0.5 - inset;
+            } else {
+                b.sup[axis] = at[axis] - pad * 0.5 + inset;
+            }
+            if b.inf.cmpgt(b.sup).any() {
+                continue;
+            }
+            let half = V3d::splat(pad * 0.5);
+            if at.cmpge(b.inf - half).all() && at.cmple(b.sup + half).all() {
+                assert!(
+                    clip_line_to_bbox(start, delta, &b, pad, T_MIN, far).is_some(),
+                    "{start} {delta} {b:?} {pad} {far}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 10_000, "{checked}");
     }
 
     /// Random triangles, an integer grid of coplanar triangles (edge and vertex hits: equal
