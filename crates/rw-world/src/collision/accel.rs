@@ -72,8 +72,6 @@ pub(crate) struct Accel {
     nodes: Vec<WNode>,
     /// Per slot: `[v0, v1 − v0, v2 − v0]`.
     edges: Vec<[V3d; 3]>,
-    /// Per slot: `[v0, v1, v2]` as stored.
-    verts: Vec<[V3d; 3]>,
     /// Per slot: the original triangle index.
     index: Vec<u32>,
     /// Per slot: the tree entry.
@@ -84,6 +82,24 @@ pub(crate) struct Accel {
     depth: Vec<u8>,
     /// The triangles again in the sphere/box callback order, for those queries.
     region: Region,
+}
+
+/// A sector's triangles as the world stores them: its vertices and index triples.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Mesh<'a> {
+    pub(crate) verts: &'a [V3d],
+    pub(crate) tris: &'a [[u16; 3]],
+}
+
+impl Mesh<'_> {
+    /// The vertices of triangle `i`. Every slot of an [`Accel`] built over this mesh names
+    /// a triangle whose indices are in range (the build skips the others); NaN stands in
+    /// for a missing vertex, so that no lookup can fail.
+    #[inline]
+    pub(crate) fn corners(&self, i: usize) -> [V3d; 3] {
+        let t = self.tris.get(i).copied().unwrap_or([u16::MAX; 3]);
+        t.map(|k| self.verts.get(usize::from(k)).copied().unwrap_or(V3d::NAN))
+    }
 }
 
 /// A line hit in one sector: (order key, slot, distance).
@@ -160,7 +176,6 @@ impl Accel {
         let mut a = Accel {
             nodes: Vec::new(),
             edges: Vec::new(),
-            verts: Vec::new(),
             index: Vec::new(),
             entry: Vec::new(),
             path: Vec::new(),
@@ -181,7 +196,6 @@ impl Accel {
             };
             items.push(Item::new([v0, v1, v2], a.index.len() as u32));
             a.edges.push([v0, v1 - v0, v2 - v0]);
-            a.verts.push([v0, v1, v2]);
             // Sphere and box order: left child first (the path, MSB first), then entry.
             let key = (u64::from(bits) << 32) | e as u64;
             let entry = Entry {
@@ -206,7 +220,6 @@ impl Accel {
         a.nodes = nodes;
         // Slots into leaf order.
         a.edges = permute(&a.edges, &order);
-        a.verts = permute(&a.verts, &order);
         a.index = permute(&a.index, &order);
         a.entry = permute(&a.entry, &order);
         a.path = permute(&a.path, &order);
@@ -231,11 +244,11 @@ impl Accel {
         self.edges[slot as usize]
     }
 
-    /// The original triangle index and vertices of `slot`.
+    /// The original triangle index of `slot` (its vertices: [`Mesh::corners`] of the
+    /// mesh the structure was built over).
     #[inline]
-    pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
-        let s = slot as usize;
-        (self.index[s] as usize, self.verts[s])
+    pub(crate) fn index(&self, slot: u32) -> usize {
+        self.index[slot as usize] as usize
     }
 
     /// The line order key of `slot` (see the module documentation): `t0` is the line's
@@ -611,7 +624,7 @@ mod tests {
             let ray = Ray::new(start, delta, 1e-3);
             let mut out = Vec::new();
             acc.line_hits(&tree, &bounds, &ray, -1e-5, 1.0 + 1e-5, &mut out);
-            let mut got: Vec<usize> = out.iter().map(|h| acc.triangle(h.1).0).collect();
+            let mut got: Vec<usize> = out.iter().map(|h| acc.index(h.1)).collect();
             got.sort_unstable();
             let want: Vec<usize> = (0..tris.len())
                 .filter(|&i| {

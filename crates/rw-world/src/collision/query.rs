@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 
 use rw_core::world_walk::{bbox_overlap, clip_line_to_bbox};
 
-use super::accel::{Accel, Hit, Ray};
+use super::accel::{Accel, Hit, Mesh, Ray};
 use super::region::reported_distance;
 use super::tree::{CollTree, SplitBounds};
 use super::world_accel::{SlabRay, WorldAccel};
@@ -133,17 +133,28 @@ fn unit_normal(v: &[V3d; 3]) -> V3d {
     (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero()
 }
 
+/// Triangle `index` with vertices `v` as a callback reports it.
+#[inline]
+fn hit_triangle(index: usize, v: [V3d; 3]) -> CollisionTriangle {
+    CollisionTriangle {
+        normal: unit_normal(&v),
+        point: v[0],
+        index,
+        vertices: v,
+    }
+}
+
 /// The buffers of a line query on the world-wide structure, kept between the queries of a
 /// thread (see [`LineScratch::take`]).
 #[derive(Default)]
 struct LineScratch {
     /// (slot, distance) as found.
     found: Vec<(u32, f32)>,
-    /// (sector, slot in the sector's Accel, distance), grouped by sector.
-    hits: Vec<(u32, u32, f32)>,
+    /// (sector, slot in the sector's Accel, distance, slot), grouped by sector.
+    hits: Vec<(u32, u32, f32, u32)>,
     /// (sector, first, end) of each group in `hits`.
     groups: Vec<(u32, usize, usize)>,
-    /// One sector's hits with their order key.
+    /// One sector's hits with their order key: (key, slot, distance).
     keyed: Vec<(u64, u32, f32)>,
     /// The sectors with hits.
     sectors: Vec<SectorId>,
@@ -298,6 +309,19 @@ struct SectorData<'w> {
 }
 
 impl SectorData<'_> {
+    /// The sector's triangles.
+    fn mesh(&self) -> Mesh<'_> {
+        Mesh {
+            verts: self.verts,
+            tris: &self.tris,
+        }
+    }
+
+    /// Triangle `index` as a callback reports it.
+    fn hit_triangle(&self, index: usize) -> CollisionTriangle {
+        hit_triangle(index, self.mesh().corners(index))
+    }
+
     /// The tree, its tight boxes and the acceleration structure, when the sector has a
     /// valid tree.
     fn accelerated(&self) -> Option<(&CollTree, &SplitBounds, &Accel)> {
@@ -312,19 +336,18 @@ impl SectorData<'_> {
 }
 
 /// Reports the sorted line `hits` of one sector; `Break` when the callback stopped.
-fn report<F>(id: SectorId, acc: &Accel, hits: &[Hit], cb: &mut F) -> ControlFlow<()>
+fn report<F>(
+    id: SectorId,
+    sd: &SectorData<'_>,
+    acc: &Accel,
+    hits: &[Hit],
+    cb: &mut F,
+) -> ControlFlow<()>
 where
     F: FnMut(SectorId, &CollisionTriangle, f32) -> ControlFlow<()>,
 {
     for &(_, slot, d) in hits {
-        let (index, v) = acc.triangle(slot);
-        let ct = CollisionTriangle {
-            normal: unit_normal(&v),
-            point: v[0],
-            index,
-            vertices: v,
-        };
-        cb(id, &ct, d)?;
+        cb(id, &sd.hit_triangle(acc.index(slot)), d)?;
     }
     ControlFlow::Continue(())
 }
@@ -401,7 +424,7 @@ impl<'w> CollisionWorld<'w> {
                         input.push(None);
                     } else {
                         let (tree, _, acc) = s.accelerated()?;
-                        input.push(Some((acc, tree.bbox)));
+                        input.push(Some((acc, tree.bbox, s.mesh())));
                     }
                 }
                 WorldAccel::build(&input)
@@ -412,6 +435,10 @@ impl<'w> CollisionWorld<'w> {
     /// The world's walking view.
     pub fn walk(&self) -> &WorldWalk<'w> {
         &self.walk
+    }
+
+    fn sector(&self, id: SectorId) -> &SectorData<'w> {
+        &self.sectors[id.index()]
     }
 
     fn tris(&self, id: SectorId, brute_force_missing: bool) -> Option<Tris<'_>> {
@@ -468,12 +495,13 @@ impl<'w> CollisionWorld<'w> {
                                 acc.line_first(tree, bounds, &ray, t0, T_MAX, &mut far)
                             {
                                 let h = [(0, slot, d)];
-                                let _ = report(ls.sector, acc, &h, cb);
+                                let _ = report(ls.sector, self.sector(ls.sector), acc, &h, cb);
                             }
                             it.set_far_clip(far);
                         } else {
                             acc.line_hits(tree, bounds, &ray, t0, T_MAX, &mut hits);
-                            if report(ls.sector, acc, &hits, cb).is_break() {
+                            if report(ls.sector, self.sector(ls.sector), acc, &hits, cb).is_break()
+                            {
                                 return;
                             }
                         }
@@ -592,13 +620,7 @@ impl<'w> CollisionWorld<'w> {
             return false;
         }
         let (index, v) = wa.triangle(slot);
-        let ct = CollisionTriangle {
-            normal: unit_normal(&v),
-            point: v[0],
-            index,
-            vertices: v,
-        };
-        let _ = cb(id, &ct, far);
+        let _ = cb(id, &hit_triangle(index, v), far);
         true
     }
 
@@ -640,7 +662,7 @@ impl<'w> CollisionWorld<'w> {
         hits.clear();
         hits.extend(found.iter().map(|&(slot, d)| {
             let (si, local) = wa.owner(slot);
-            (si, local, d)
+            (si, local, d, slot)
         }));
         hits.sort_unstable_by_key(|h| (h.0, h.1));
         groups.clear();
@@ -677,23 +699,17 @@ impl<'w> CollisionWorld<'w> {
             keyed.clear();
             if b - a > 1 {
                 let sray = Ray::new(start, delta, tpad);
-                keyed.extend(hits[a..b].iter().map(|&(_, local, d)| {
+                keyed.extend(hits[a..b].iter().map(|&(_, local, d, slot)| {
                     let k = acc.line_key(tree, bounds, local as usize, &sray, t0, T_MAX);
-                    (k, local, d)
+                    (k, slot, d)
                 }));
                 keyed.sort_unstable_by_key(|h| h.0);
             } else {
-                keyed.push((0, hits[a].1, hits[a].2));
+                keyed.push((0, hits[a].3, hits[a].2));
             }
-            for &(_, local, d) in keyed.iter() {
-                let (index, v) = acc.triangle(local);
-                let ct = CollisionTriangle {
-                    normal: unit_normal(&v),
-                    point: v[0],
-                    index,
-                    vertices: v,
-                };
-                if cb(ls.sector, &ct, d).is_break() {
+            for &(_, slot, d) in keyed.iter() {
+                let (index, v) = wa.triangle(slot);
+                if cb(ls.sector, &hit_triangle(index, v), d).is_break() {
                     return;
                 }
             }

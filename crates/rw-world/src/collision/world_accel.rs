@@ -19,7 +19,7 @@
 use glam::Vec4;
 use rw_core::types::{BBox, V3d};
 
-use super::accel::{build_bvh, Accel, Item, WNode};
+use super::accel::{build_bvh, Accel, Item, Mesh, WNode};
 use super::prefetch;
 use crate::intersection::{RTINTSECEDGEEPS, RTINTSECEPSILON};
 
@@ -317,7 +317,7 @@ pub(crate) struct WorldAccel {
     packets: Vec<Packet>,
     /// Per slot: owner.
     info: Vec<SlotInfo>,
-    /// Per slot: the vertices (a first hit's report, without touching the sector's data).
+    /// Per slot: the vertices (a hit's report, without touching the sector's data).
     verts: Vec<[V3d; 3]>,
     /// Per sector: its collision tree's box (empty box for sectors without).
     tree_box: Vec<BBox>,
@@ -335,10 +335,10 @@ struct SlotInfo {
 }
 
 impl WorldAccel {
-    /// Builds the structure over the sectors' per-sector structures and tree boxes
-    /// (indexed like the world's sectors; `None` for sectors without collision data).
-    /// `None` when there is no triangle at all.
-    pub(crate) fn build(sectors: &[Option<(&Accel, BBox)>]) -> Option<WorldAccel> {
+    /// Builds the structure over the sectors' per-sector structures, tree boxes and
+    /// triangles (indexed like the world's sectors; `None` for sectors without collision
+    /// data). `None` when there is no triangle at all.
+    pub(crate) fn build(sectors: &[Option<(&Accel, BBox, Mesh<'_>)>]) -> Option<WorldAccel> {
         let total: usize = sectors.iter().flatten().map(|a| a.0.len()).sum();
         if total == 0 || total >= (1 << 24) {
             // WNode stores slot numbers as exact floats (< 2^24).
@@ -349,9 +349,12 @@ impl WorldAccel {
         let mut items = Vec::with_capacity(total);
         let mut verts = Vec::with_capacity(total);
         for (si, input) in sectors.iter().enumerate() {
-            let Some((acc, _)) = input else { continue };
+            let Some((acc, _, mesh)) = input else {
+                continue;
+            };
             for local in 0..acc.len() as u32 {
-                let (index, [v0, v1, v2]) = acc.triangle(local);
+                let index = acc.index(local);
+                let [v0, v1, v2] = mesh.corners(index);
                 verts.push([v0, v1, v2]);
                 items.push(Item::new([v0, v1, v2], edges.len() as u32));
                 edges.push(acc.edges(local));
@@ -392,7 +395,7 @@ impl WorldAccel {
         })
     }
 
-    /// (original triangle index, vertices) of `slot`.
+    /// (original triangle index in its sector, vertices) of `slot`.
     #[inline]
     pub(crate) fn triangle(&self, slot: u32) -> (usize, [V3d; 3]) {
         let s = slot as usize;
@@ -763,7 +766,15 @@ mod tests {
         }
         let tree = build(&verts, &tris).unwrap();
         let acc = Accel::build(&tree, &verts, &tris).unwrap();
-        let wa = WorldAccel::build(&[Some((&acc, tree.bbox))]).unwrap();
+        let wa = WorldAccel::build(&[Some((
+            &acc,
+            tree.bbox,
+            Mesh {
+                verts: &verts,
+                tris: &tris,
+            },
+        ))])
+        .unwrap();
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let mut overflowed = false;
         let mut total = 0;
@@ -846,7 +857,15 @@ mod tests {
         }
         let tree = build(&verts, &tris).unwrap();
         let acc = Accel::build(&tree, &verts, &tris).unwrap();
-        let wa = WorldAccel::build(&[Some((&acc, tree.bbox))]).unwrap();
+        let wa = WorldAccel::build(&[Some((
+            &acc,
+            tree.bbox,
+            Mesh {
+                verts: &verts,
+                tris: &tris,
+            },
+        ))])
+        .unwrap();
         let mut unit = unit_rng(0x9E37_79B9_7F4A_7C15);
         let mut lanes = 0;
         for k in 0..400 {
