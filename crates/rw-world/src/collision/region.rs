@@ -504,22 +504,32 @@ impl Region {
                 continue;
             }
             let n = &self.nodes[code as usize];
-            let mut hit: BVec4A = n.lo[0].cmple(s[0]) & n.hi[0].cmpge(i[0]);
-            hit &= n.lo[1].cmple(s[1]) & n.hi[1].cmpge(i[1]);
-            hit &= n.lo[2].cmple(s[2]) & n.hi[2].cmpge(i[2]);
-            let mut mask = hit.bitmask();
+            let lanes = |n: &Node| {
+                let mut hit: BVec4A = n.lo[0].cmple(s[0]) & n.hi[0].cmpge(i[0]);
+                hit &= n.lo[1].cmple(s[1]) & n.hi[1].cmpge(i[1]);
+                hit &= n.lo[2].cmple(s[2]) & n.hi[2].cmpge(i[2]);
+                match hit.bitmask() {
+                    0 => 0,
+                    m => m & keep(&n.lo, &n.hi),
+                }
+            };
+            let mut mask = lanes(n);
             if mask == 0 {
                 continue;
             }
-            mask &= keep(&n.lo, &n.hi);
             if n.packets {
                 // Ask for all of them now: the packet tests then wait on memory once, not
                 // once a packet (fresh queries read their packets from DRAM).
-                let mut m = mask;
-                while m != 0 {
-                    let l = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    self.prefetch((n.child[l] & !LEAF) as usize);
+                self.prefetch_packets(n, mask);
+                // And for those of the node walked next, if it is one of packets too
+                // (fetched when it was pushed): its packets arrive while these are tested.
+                if let Some(m) = sp
+                    .checked_sub(1)
+                    .and_then(|t| self.nodes.get(stack[t] as usize))
+                {
+                    if m.packets {
+                        self.prefetch_packets(m, lanes(m));
+                    }
                 }
                 (pending, from) = (mask, n);
                 continue;
@@ -539,6 +549,16 @@ impl Region {
             }
         }
         ControlFlow::Continue(())
+    }
+
+    /// Asks the CPU to bring the packets of `n`'s lanes in `mask` into the cache.
+    #[inline(always)]
+    fn prefetch_packets(&self, n: &Node, mut mask: u32) {
+        while mask != 0 {
+            let l = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            self.prefetch((n.child[l] & !LEAF) as usize);
+        }
     }
 
     /// Asks the CPU to bring packet `pi` into the cache.
