@@ -157,38 +157,38 @@ fn bench(c: &mut Criterion) {
     // Interleaved ratios: on a shared machine the load drifts between criterion's separate
     // measurements, so time rwkit and parry3d in alternation, 31 rounds of the 1,000
     // queries each, and print the median (and range) of the per-round ratios. Each round
-    // runs each side twice in a row and times both runs: the first starts with the other
-    // library's data in the caches ("cold"), the second with its own ("warm", as criterion
-    // measures).
+    // runs each side four times in a row and times every run: the first starts with the
+    // other library's data in the caches ("cold"), the second has run once before
+    // ("warm"), the fourth is in the steady state criterion measures ("steady": caches and
+    // branch predictors trained on the set).
     let ratio = |name: &str, ours: &dyn Fn(), theirs: &dyn Fn()| {
         let time = |f: &dyn Fn()| {
             let t0 = Instant::now();
             f();
             t0.elapsed().as_secs_f64()
         };
-        let (mut cold, mut warm) = (Vec::new(), Vec::new());
+        let runs = |f: &dyn Fn()| [time(f), time(f), time(f), time(f)];
+        let (mut cold, mut warm, mut steady) = (Vec::new(), Vec::new(), Vec::new());
         let (mut to, mut tt) = (Vec::new(), Vec::new());
         for _ in 0..31 {
-            let (a_cold, a_warm) = (time(ours), time(ours));
-            let (b_cold, b_warm) = (time(theirs), time(theirs));
-            cold.push(b_cold / a_cold);
-            warm.push(b_warm / a_warm);
-            to.push(a_warm);
-            tt.push(b_warm);
+            let (a, b) = (runs(ours), runs(theirs));
+            cold.push(b[0] / a[0]);
+            warm.push(b[1] / a[1]);
+            steady.push(b[3] / a[3]);
+            to.push(a[3]);
+            tt.push(b[3]);
         }
-        for v in [&mut cold, &mut warm, &mut to, &mut tt] {
+        for v in [&mut cold, &mut warm, &mut steady, &mut to, &mut tt] {
             v.sort_by(f64::total_cmp);
         }
+        let med = |v: &[f64]| format!("{:.2}x (range {:.2}-{:.2})", v[15], v[0], v[30]);
         eprintln!(
-            "interleaved {name}: rwkit {:.1} K/s, parry3d {:.1} K/s (warm); rwkit/parry3d median warm {:.2}x (range {:.2}-{:.2}), cold {:.2}x (range {:.2}-{:.2})",
+            "interleaved {name}: rwkit {:.1} K/s, parry3d {:.1} K/s (steady); rwkit/parry3d median steady {}, warm {}, cold {}",
             1.0 / to[15],
             1.0 / tt[15],
-            warm[15],
-            warm[0],
-            warm[30],
-            cold[15],
-            cold[0],
-            cold[30]
+            med(&steady),
+            med(&warm),
+            med(&cold)
         );
     };
     for (name, rs) in &rays {

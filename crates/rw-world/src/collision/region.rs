@@ -33,6 +33,8 @@ use crate::intersection::{bbox_triangle, sphere_triangle_with_normal};
 const LANES: usize = 8;
 /// A child lane that is a packet: bit 31 and the packet's index.
 const LEAF: u32 = 1 << 31;
+/// Packets a walk finds ahead of their tests (see `Region::walk`).
+const QUEUE: usize = 24;
 /// Sphere hits held before they are reported (see `Region::sphere_walk`).
 const HIT_BATCH: usize = 56;
 
@@ -465,6 +467,10 @@ impl Region {
     /// Calls `leaf(packet)` for every leaf whose box overlaps `inf..sup` (faces included)
     /// and passes `keep`, in slot order; stops at `Break`. `keep(lo, hi)` gets a node's four
     /// child boxes lane by lane and returns the lanes to keep.
+    ///
+    /// The walk runs ahead of the tests: packets found go into a queue (in slot order) and
+    /// are asked for from memory at once; `leaf` runs on them when the queue is full or the
+    /// walk ends, so their data has had the rest of the walk to arrive.
     #[inline]
     fn walk(
         &self,
@@ -486,79 +492,63 @@ impl Region {
         let mut stack = [0u32; 64];
         stack[0] = self.root;
         let mut sp = 1usize;
-        // The packets of the last node whose children are all packets, still to walk.
-        let (mut pending, mut from) = (0u32, &self.nodes[0]);
-        loop {
-            let code = if pending != 0 {
-                let l = pending.trailing_zeros() as usize;
-                pending &= pending - 1;
-                from.child[l]
-            } else if sp > 0 {
-                sp -= 1;
-                stack[sp]
-            } else {
-                break;
-            };
+        // Packets found, not yet tested; room for one node's four past `QUEUE`.
+        let mut queue = [0u32; QUEUE + 4];
+        let mut q = 0usize;
+        while sp > 0 {
+            sp -= 1;
+            let code = stack[sp];
             if code & LEAF != 0 {
-                leaf((code & !LEAF) as usize)?;
-                continue;
-            }
-            let n = &self.nodes[code as usize];
-            let lanes = |n: &Node| {
+                let pi = code & !LEAF;
+                self.prefetch(pi as usize);
+                queue[q] = pi;
+                q += 1;
+            } else {
+                let n = &self.nodes[code as usize];
                 let mut hit: BVec4A = n.lo[0].cmple(s[0]) & n.hi[0].cmpge(i[0]);
                 hit &= n.lo[1].cmple(s[1]) & n.hi[1].cmpge(i[1]);
                 hit &= n.lo[2].cmple(s[2]) & n.hi[2].cmpge(i[2]);
-                match hit.bitmask() {
-                    0 => 0,
-                    m => m & keep(&n.lo, &n.hi),
+                let mut mask = hit.bitmask();
+                if mask == 0 {
+                    continue;
                 }
-            };
-            let mut mask = lanes(n);
-            if mask == 0 {
-                continue;
-            }
-            if n.packets {
-                // Ask for all of them now: the packet tests then wait on memory once, not
-                // once a packet (fresh queries read their packets from DRAM).
-                self.prefetch_packets(n, mask);
-                // And for those of the node walked next, if it is one of packets too
-                // (fetched when it was pushed): its packets arrive while these are tested.
-                if let Some(m) = sp
-                    .checked_sub(1)
-                    .and_then(|t| self.nodes.get(stack[t] as usize))
-                {
-                    if m.packets {
-                        self.prefetch_packets(m, lanes(m));
+                mask &= keep(&n.lo, &n.hi);
+                if n.packets {
+                    // Left to right: slot order.
+                    while mask != 0 {
+                        let l = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let pi = n.child[l] & !LEAF;
+                        self.prefetch(pi as usize);
+                        queue[q] = pi;
+                        q += 1;
                     }
-                }
-                (pending, from) = (mask, n);
-                continue;
-            }
-            // Right to left, so that the leftmost is walked next (and fetched ahead).
-            while mask != 0 && sp < stack.len() {
-                let l = 31 - mask.leading_zeros();
-                mask &= !(1 << l);
-                let c = n.child[l as usize];
-                if c & LEAF != 0 {
-                    self.prefetch((c & !LEAF) as usize);
                 } else {
-                    prefetch(self.nodes.get(c as usize));
+                    // Right to left, so that the leftmost is walked next (and fetched ahead).
+                    while mask != 0 && sp < stack.len() {
+                        let l = 31 - mask.leading_zeros();
+                        mask &= !(1 << l);
+                        let c = n.child[l as usize];
+                        if c & LEAF == 0 {
+                            prefetch(self.nodes.get(c as usize));
+                        }
+                        stack[sp] = c;
+                        sp += 1;
+                    }
+                    continue;
                 }
-                stack[sp] = c;
-                sp += 1;
             }
+            if q >= QUEUE {
+                for &pi in &queue[..q] {
+                    leaf(pi as usize)?;
+                }
+                q = 0;
+            }
+        }
+        for &pi in &queue[..q] {
+            leaf(pi as usize)?;
         }
         ControlFlow::Continue(())
-    }
-
-    /// Asks the CPU to bring the packets of `n`'s lanes in `mask` into the cache.
-    #[inline(always)]
-    fn prefetch_packets(&self, n: &Node, mut mask: u32) {
-        while mask != 0 {
-            let l = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            self.prefetch((n.child[l] & !LEAF) as usize);
-        }
     }
 
     /// Asks the CPU to bring packet `pi` into the cache.
