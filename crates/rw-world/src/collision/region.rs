@@ -495,58 +495,64 @@ impl Region {
         // Packets found, not yet tested; room for one node's four past `QUEUE`.
         let mut queue = [0u32; QUEUE + 4];
         let mut q = 0usize;
-        while sp > 0 {
-            sp -= 1;
-            let code = stack[sp];
-            if code & LEAF != 0 {
-                let pi = code & !LEAF;
-                self.prefetch(pi as usize);
-                queue[q] = pi;
-                q += 1;
-            } else {
-                let n = &self.nodes[code as usize];
-                let mut hit: BVec4A = n.lo[0].cmple(s[0]) & n.hi[0].cmpge(i[0]);
-                hit &= n.lo[1].cmple(s[1]) & n.hi[1].cmpge(i[1]);
-                hit &= n.lo[2].cmple(s[2]) & n.hi[2].cmpge(i[2]);
-                let mut mask = hit.bitmask();
-                if mask == 0 {
-                    continue;
-                }
-                mask &= keep(&n.lo, &n.hi);
-                if n.packets {
-                    // Left to right: slot order.
-                    while mask != 0 {
-                        let l = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let pi = n.child[l] & !LEAF;
-                        self.prefetch(pi as usize);
-                        queue[q] = pi;
-                        q += 1;
-                    }
+        loop {
+            let done = sp == 0;
+            if !done {
+                sp -= 1;
+                let code = stack[sp];
+                if code & LEAF != 0 {
+                    let pi = code & !LEAF;
+                    self.prefetch(pi as usize);
+                    queue[q] = pi;
+                    q += 1;
                 } else {
-                    // Right to left, so that the leftmost is walked next (and fetched ahead).
-                    while mask != 0 && sp < stack.len() {
-                        let l = 31 - mask.leading_zeros();
-                        mask &= !(1 << l);
-                        let c = n.child[l as usize];
-                        if c & LEAF == 0 {
-                            prefetch(self.nodes.get(c as usize));
-                        }
-                        stack[sp] = c;
-                        sp += 1;
+                    let n = &self.nodes[code as usize];
+                    let mut hit: BVec4A = n.lo[0].cmple(s[0]) & n.hi[0].cmpge(i[0]);
+                    hit &= n.lo[1].cmple(s[1]) & n.hi[1].cmpge(i[1]);
+                    hit &= n.lo[2].cmple(s[2]) & n.hi[2].cmpge(i[2]);
+                    let mut mask = hit.bitmask();
+                    if mask == 0 {
+                        continue;
                     }
-                    continue;
+                    mask &= keep(&n.lo, &n.hi);
+                    if n.packets {
+                        // Left to right: slot order.
+                        while mask != 0 {
+                            let l = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            let pi = n.child[l] & !LEAF;
+                            self.prefetch(pi as usize);
+                            queue[q] = pi;
+                            q += 1;
+                        }
+                    } else {
+                        // Right to left, so that the leftmost is walked next (and fetched
+                        // ahead).
+                        while mask != 0 && sp < stack.len() {
+                            let l = 31 - mask.leading_zeros();
+                            mask &= !(1 << l);
+                            let c = n.child[l as usize];
+                            if c & LEAF == 0 {
+                                prefetch(self.nodes.get(c as usize));
+                            }
+                            stack[sp] = c;
+                            sp += 1;
+                        }
+                        continue;
+                    }
                 }
             }
-            if q >= QUEUE {
+            // One place runs the tests (so that `leaf` inlines): a full queue, or the rest
+            // at the end.
+            if q >= QUEUE || done {
                 for &pi in &queue[..q] {
                     leaf(pi as usize)?;
                 }
                 q = 0;
             }
-        }
-        for &pi in &queue[..q] {
-            leaf(pi as usize)?;
+            if done {
+                break;
+            }
         }
         ControlFlow::Continue(())
     }
