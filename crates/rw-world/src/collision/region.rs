@@ -38,15 +38,15 @@ const QUEUE: usize = 24;
 /// Sphere hits held before they are reported (see `Region::sphere_walk`).
 const HIT_BATCH: usize = 56;
 
-/// For each 8-bit lane mask, its set lanes in ascending order, 3 bits each from bit 0.
-const COMPRESS: [u32; 256] = {
-    let mut t = [0u32; 256];
+/// For each 8-bit lane mask, its set lanes in ascending order (the rest 0).
+const COMPRESS: [[u8; LANES]; 256] = {
+    let mut t = [[0u8; LANES]; 256];
     let mut m = 0;
     while m < 256 {
         let (mut l, mut k) = (0, 0);
-        while l < 8 {
+        while l < LANES {
             if m & (1 << l) != 0 {
-                t[m] |= (l as u32) << (3 * k);
+                t[m][k] = l as u8;
                 k += 1;
             }
             l += 1;
@@ -142,7 +142,7 @@ pub(crate) struct Region {
     /// normal are all finite (bits 8–15), where the packet tests decide exactly.
     lanes: Vec<u16>,
     /// Per packet lane: the triangle's index in the sector.
-    index: Vec<u32>,
+    index: Vec<[u32; LANES]>,
 }
 
 /// A sphere's values for the packet test, one splat per lane.
@@ -461,7 +461,7 @@ impl Region {
         }
         self.packets.push(p);
         self.lanes.push(bits);
-        self.index.extend(index);
+        self.index.push(index);
     }
 
     /// Calls `leaf(packet)` for every leaf whose box overlaps `inf..sup` (faces included)
@@ -563,19 +563,15 @@ impl Region {
         prefetch(self.packets.get(pi));
     }
 
-    /// Lane `l` of packet `pi`: the R-ST-2 unit normal (NaN for a degenerate triangle).
+    /// Lane `l` of packet `pi`: the triangle's index in the sector, its vertices and its
+    /// R-ST-2 unit normal (NaN for a degenerate triangle).
     #[inline]
-    fn normal(&self, pi: usize, l: usize) -> V3d {
-        let p = &self.packets[pi];
-        V3d::new(p.n[0][l], p.n[1][l], p.n[2][l])
-    }
-
-    /// Lane `l` of packet `pi`: the triangle's index in the sector and its vertices.
-    #[inline]
-    fn triangle(&self, pi: usize, l: usize) -> (usize, [V3d; 3]) {
+    fn lane(&self, pi: usize, l: usize) -> (usize, [V3d; 3], V3d) {
+        let l = l % LANES;
         let p = &self.packets[pi];
         let v = |k: usize| V3d::new(p.v[k][0][l], p.v[k][1][l], p.v[k][2][l]);
-        (self.index[pi * LANES + l] as usize, [v(0), v(1), v(2)])
+        let n = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
+        (self.index[pi][l] as usize, [v(0), v(1), v(2)], n)
     }
 
     /// Every triangle the sphere hits (`RtIntersectionSphereTriangle`, R-ST-2), in callback
@@ -678,10 +674,10 @@ impl Region {
             let slow = live & (undecided | !exact);
             let base = (pi as u32) << 3;
             if slow == 0 {
-                let packed = COMPRESS[hit as usize];
+                let lanes = &COMPRESS[hit as usize];
                 let dst: &mut [u32; LANES] = (&mut slots[n..n + LANES]).try_into().unwrap();
-                for (k, d) in dst.iter_mut().enumerate() {
-                    *d = base | ((packed >> (3 * k)) & 7);
+                for (d, &l) in dst.iter_mut().zip(lanes) {
+                    *d = base | u32::from(l);
                 }
                 n += hit.count_ones() as usize;
             } else {
@@ -690,8 +686,7 @@ impl Region {
                     let l = todo.trailing_zeros();
                     todo &= todo - 1;
                     let take = hit & (1 << l) != 0 || {
-                        let (_, v) = self.triangle(pi, l as usize);
-                        let nh = self.normal(pi, l as usize);
+                        let (_, v, nh) = self.lane(pi, l as usize);
                         let nh = (!nh.x.is_nan()).then_some(nh);
                         sphere_triangle_with_normal(s, &v, nh).is_some()
                     };
@@ -721,8 +716,7 @@ impl Region {
     ) -> ControlFlow<()> {
         for &slot in slots {
             let (pi, l) = ((slot >> 3) as usize, (slot & 7) as usize);
-            let (index, v) = self.triangle(pi, l);
-            let nh = self.normal(pi, l);
+            let (index, v, nh) = self.lane(pi, l);
             let d = (v[0] - s.center).dot(nh);
             f(index, &v, nh, reported_distance(s, -d))?;
         }
@@ -763,7 +757,7 @@ impl Region {
                 while todo != 0 {
                     let l = todo.trailing_zeros() as usize;
                     todo &= todo - 1;
-                    let (index, v) = self.triangle(pi, l);
+                    let (index, v, _) = self.lane(pi, l);
                     if bbox_triangle(b, v[0], v[1], v[2]) {
                         f(index, &v)?;
                     }
@@ -939,8 +933,7 @@ mod tests {
                             b.pass & !b.inside & (1 << l) != 0,
                         );
                         if finite && reach {
-                            let (_, v) = region.triangle(pi, l);
-                            let nh = V3d::new(p.n[0][l], p.n[1][l], p.n[2][l]);
+                            let (_, v, nh) = region.lane(pi, l);
                             let scalar = sphere_triangle_with_normal(s, &v, Some(nh)).is_some();
                             assert_eq!(sep & (1 << l) == 0, scalar, "sphere {s:?}, lane {l}");
                             reached += 1;
