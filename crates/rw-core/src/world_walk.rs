@@ -409,9 +409,11 @@ impl<'w> WorldWalk<'w> {
         if !bbox_overlap(&self.bbox, b) {
             return ControlFlow::Continue(());
         }
+        // Arrays: indexing a vector by a varying axis is a branch per coordinate.
+        let (inf, sup) = (b.inf.to_array(), b.sup.to_array());
         self.descend_each(
-            |pl| b.inf[pl.axis] <= pl.left_value,
-            |pl| b.sup[pl.axis] >= pl.right_value,
+            |pl| inf.get(pl.axis).is_some_and(|&v| v <= pl.left_value),
+            |pl| sup.get(pl.axis).is_some_and(|&v| v >= pl.right_value),
             |s| {
                 if bbox_overlap(&self.cells[s.index()], b) {
                     f(s)
