@@ -8,8 +8,9 @@
 //! R-ST-2 unit normal lane by lane), and builds a 4-wide hierarchy that follows the tree's
 //! own subtrees: each node and packet covers a contiguous range of slots, so a depth-first
 //! walk that takes children left to right meets the hits already in callback order —
-//! nothing is sorted, and the callback runs during the walk (sphere hits a small batch at a
-//! time, see `Region::sphere_walk`).
+//! nothing is sorted, and the callback runs during the walk (the walk runs a few packets
+//! ahead of their tests, `Region::walk`, and sphere hits are reported a small batch at a
+//! time, `Region::sphere_walk`).
 //!
 //! A packet's eight sphere tests (R-ST-2 steps 1, 3 and 5, and with AVX steps 6 and 7) and
 //! box rejections (R-BT-2) run lane by lane with the scalar tests' own operations in the
@@ -73,7 +74,7 @@ struct Node {
     lo: [Vec4; 3],
     hi: [Vec4; 3],
     child: [u32; 4],
-    /// Every child is a packet: the walk takes them in turn without the stack.
+    /// Every child is a packet: the walk queues them without the stack.
     packets: bool,
 }
 
