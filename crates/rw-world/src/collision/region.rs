@@ -229,8 +229,10 @@ unsafe fn sphere_lanes_avx(p: &Packet, q: &SphereLanes) -> SphereTest {
         _mm256_set1_ps(-q.r),
         _mm256_set1_ps(q.r2),
     );
-    // SAFETY: the packet's arrays are 32-byte aligned (`repr(align(32))`, rows of 8 f32).
-    let ld = |x: &[f32; LANES]| unsafe { _mm256_load_ps(x.as_ptr()) };
+    // Unaligned loads: `p.v.map` may copy the rows to the stack (unoptimised builds do),
+    // where they are only 4-byte aligned; on the packet itself they cost the same.
+    // SAFETY: `x` holds 8 f32.
+    let ld = |x: &[f32; LANES]| unsafe { _mm256_loadu_ps(x.as_ptr()) };
     let vc = p.v.map(|v| {
         [
             _mm256_sub_ps(ld(&v[0]), c[0]),

@@ -134,8 +134,9 @@ fn slab_sse(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
 #[allow(unsafe_code, clippy::needless_range_loop)]
 unsafe fn slab_avx(r: &SlabRay, q: &QNode, t0: f32, t1: f32) -> (u32, [f32; W]) {
     use std::arch::x86_64::*;
-    // SAFETY: the node's arrays are 32-byte aligned (`repr(align(32))`, rows of 8 f32).
-    let ld = |x: &[f32; W]| unsafe { _mm256_load_ps(x.as_ptr()) };
+    // Unaligned loads (the same cost on aligned rows), so that no copy of a row can fault.
+    // SAFETY: `x` holds 8 f32.
+    let ld = |x: &[f32; W]| unsafe { _mm256_loadu_ps(x.as_ptr()) };
     let mut e = _mm256_set1_ps(t0);
     let mut x = _mm256_set1_ps(t1);
     for a in 0..3 {
