@@ -643,6 +643,13 @@ mod tests {
     use super::*;
     use crate::intersection::line_triangle_edges;
 
+    /// The world structure of one sector holding `tris`.
+    fn one_sector(verts: &[V3d], tris: &[[u16; 3]]) -> WorldAccel {
+        let tree = crate::collision::tree::build(verts, tris).unwrap();
+        let acc = Accel::build(&tree, verts, tris).unwrap();
+        WorldAccel::build(&[Some((&acc, tree.bbox, Mesh { verts, tris }))]).unwrap()
+    }
+
     /// Uniform values in [0, 1) from a fixed seed (xorshift64).
     fn unit_rng(mut x: u64) -> impl FnMut() -> f32 {
         move || {
@@ -749,7 +756,6 @@ mod tests {
     /// stack too small for the walk is reported, not silently cut short.
     #[test]
     fn both_stacks_find_every_hit() {
-        use crate::collision::tree::build;
         use crate::intersection::line_triangle;
         let mut verts = Vec::new();
         let mut tris = Vec::new();
@@ -765,17 +771,7 @@ mod tests {
             ]);
             tris.push([b, b + 1, b + 2]);
         }
-        let tree = build(&verts, &tris).unwrap();
-        let acc = Accel::build(&tree, &verts, &tris).unwrap();
-        let wa = WorldAccel::build(&[Some((
-            &acc,
-            tree.bbox,
-            Mesh {
-                verts: &verts,
-                tris: &tris,
-            },
-        ))])
-        .unwrap();
+        let wa = one_sector(&verts, &tris);
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let mut overflowed = false;
         let mut total = 0;
@@ -837,7 +833,6 @@ mod tests {
     /// for random lines, axis-parallel ones (zero deltas) and lines starting on a box face.
     #[test]
     fn slab_tests_agree() {
-        use crate::collision::tree::build;
         if !avx() {
             return;
         }
@@ -856,17 +851,7 @@ mod tests {
                 tris.push([a + 1, a + 41, a + 40]);
             }
         }
-        let tree = build(&verts, &tris).unwrap();
-        let acc = Accel::build(&tree, &verts, &tris).unwrap();
-        let wa = WorldAccel::build(&[Some((
-            &acc,
-            tree.bbox,
-            Mesh {
-                verts: &verts,
-                tris: &tris,
-            },
-        ))])
-        .unwrap();
+        let wa = one_sector(&verts, &tris);
         let mut unit = unit_rng(0x9E37_79B9_7F4A_7C15);
         let mut lanes = 0;
         for k in 0..400 {
