@@ -677,9 +677,8 @@ impl Region {
             let slow = live & (undecided | !exact);
             let base = (pi as u32) << 3;
             if slow == 0 {
-                let lanes = &COMPRESS[hit as usize];
-                let dst: &mut [u32; LANES] = (&mut slots[n..n + LANES]).try_into().unwrap();
-                for (d, &l) in dst.iter_mut().zip(lanes) {
+                // All eight written, the first `count_ones` kept (`n ≤ HIT_BATCH` here).
+                for (d, &l) in slots[n..n + LANES].iter_mut().zip(&COMPRESS[hit as usize]) {
                     *d = base | u32::from(l);
                 }
                 n += hit.count_ones() as usize;
