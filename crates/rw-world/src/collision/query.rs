@@ -114,9 +114,14 @@ fn line_pad(start: V3d, delta: V3d, b: &BBox) -> f32 {
 /// clip's rounding is far below that margin (`line_pad` grows with the coordinates).
 #[inline]
 fn line_reaches(start: V3d, delta: V3d, b: &BBox, pad: f32, far: f32, at: V3d) -> bool {
+    well_inside(at, b, pad) || clip_line_to_bbox(start, delta, b, pad, T_MIN, far).is_some()
+}
+
+/// Whether `at` lies in `b` grown by half of `pad` ([`line_reaches`]' shortcut).
+#[inline]
+fn well_inside(at: V3d, b: &BBox, pad: f32) -> bool {
     let half = V3d::splat(pad * 0.5);
-    (at.cmpge(b.inf - half).all() && at.cmple(b.sup + half).all())
-        || clip_line_to_bbox(start, delta, b, pad, T_MIN, far).is_some()
+    at.cmpge(b.inf - half).all() && at.cmple(b.sup + half).all()
 }
 
 /// Padding of a sphere's bounding cube (rounding of `v − c` against `c ± r`).
@@ -1092,8 +1097,7 @@ mod tests {
             if b.inf.cmpgt(b.sup).any() {
                 continue;
             }
-            let half = V3d::splat(pad * 0.5);
-            if at.cmpge(b.inf - half).all() && at.cmple(b.sup + half).all() {
+            if well_inside(at, &b, pad) {
                 assert!(
                     clip_line_to_bbox(start, delta, &b, pad, T_MIN, far).is_some(),
                     "{start} {delta} {b:?} {pad} {far}"
